@@ -1,0 +1,30 @@
+cmake_minimum_required(VERSION 3.25)
+project(tilerast VERSION 0.1.0 LANGUAGES CXX)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(Warnings)
+include(IsaFlags)
+
+option(TILERAST_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(TILERAST_BUILD_BENCH "Build the Google Benchmark suite" ON)
+
+find_package(glm REQUIRED)
+find_package(tinyobjloader REQUIRED)
+find_package(TBB REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+find_package(Threads REQUIRED)
+
+set(TILERAST_ASSET_DIR ${CMAKE_CURRENT_SOURCE_DIR}/assets)
+
+add_subdirectory(core)
+add_subdirectory(simd)
+add_subdirectory(demo)
+if(TILERAST_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(TILERAST_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

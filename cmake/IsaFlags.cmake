@@ -1,0 +1,10 @@
+# Per-ISA compile flags for the SIMD kernels. Each kernel translation unit gets its own flags;
+# nothing else in the project is compiled for more than the x86-64 baseline, so the binary runs
+# on any x86-64 CPU and dispatch picks the best kernel at start-up.
+set(TILERAST_FLAGS_SSE41  -msse4.1)
+set(TILERAST_FLAGS_AVX2   -mavx2 -mbmi -mbmi2 -mpopcnt)
+set(TILERAST_FLAGS_AVX512 -mavx512f -mavx512bw -mavx512dq -mavx512vl -mavx2 -mbmi -mbmi2 -mpopcnt)
+
+function(tilerast_isa_source file isa)
+  set_source_files_properties(${file} PROPERTIES COMPILE_OPTIONS "${TILERAST_FLAGS_${isa}}")
+endfunction()

@@ -1,0 +1,37 @@
+#include "pipeline/framebuffer.h"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+namespace tr {
+
+void Framebuffer::resize(int width, int height) {
+  if (width < 1 || height < 1 || width > kMaxFrameSide || height > kMaxFrameSide) {
+    throw std::invalid_argument("frame size " + std::to_string(width) + "x" + std::to_string(height) +
+                                " is outside 1x1 .. " + std::to_string(kMaxFrameSide) + "x" +
+                                std::to_string(kMaxFrameSide));
+  }
+  if (width == width_ && height == height_) return;
+  bool had_overdraw = overdraw_enabled();
+  width_ = width;
+  height_ = height;
+  stride_ = (width + kRowAlignPixels - 1) / kRowAlignPixels * kRowAlignPixels;
+  std::size_t n = static_cast<std::size_t>(stride_) * height_;
+  color_.resize(n);
+  depth_.resize(n);
+  overdraw_.resize(had_overdraw ? n : 0);
+}
+
+void Framebuffer::enable_overdraw(bool on) {
+  overdraw_.resize(on ? static_cast<std::size_t>(stride_) * height_ : 0);
+}
+
+void Framebuffer::clear(uint32_t color, float depth) {
+  std::size_t n = static_cast<std::size_t>(stride_) * height_;
+  std::fill_n(color_.data(), n, color);
+  std::fill_n(depth_.data(), n, depth);
+  if (overdraw_enabled()) std::fill_n(overdraw_.data(), n, 0u);
+}
+
+}  // namespace tr
