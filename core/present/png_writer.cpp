@@ -1,0 +1,47 @@
+#include "present/png_writer.h"
+
+#include <memory>
+#include <stdexcept>
+
+#include <stb/stb_image.h>
+#include <stb/stb_image_write.h>
+
+namespace tr {
+
+void write_png(const std::string& path, const ImageView& image) {
+  if (!image.pixels || image.width <= 0 || image.height <= 0 || image.stride < image.width) {
+    throw std::invalid_argument(path + ": cannot write PNG of an empty or malformed image");
+  }
+  // Unpacked explicitly rather than reinterpreted, so the byte order is right on any host.
+  const std::size_t w = static_cast<std::size_t>(image.width), h = static_cast<std::size_t>(image.height);
+  std::vector<unsigned char> bytes(w * h * 4);
+  unsigned char* out = bytes.data();
+  for (int y = 0; y < image.height; ++y) {
+    for (int x = 0; x < image.width; ++x, out += 4) {
+      const uint32_t c = image.at(x, y);
+      out[0] = static_cast<unsigned char>(red_of(c));
+      out[1] = static_cast<unsigned char>(green_of(c));
+      out[2] = static_cast<unsigned char>(blue_of(c));
+      out[3] = static_cast<unsigned char>(c >> 24);
+    }
+  }
+  if (!stbi_write_png(path.c_str(), image.width, image.height, 4, bytes.data(), image.width * 4)) {
+    throw std::runtime_error(path + ": cannot write PNG");
+  }
+}
+
+std::vector<uint32_t> read_png_rgba(const std::string& path, int& w, int& h) {
+  int channels = 0;
+  std::unique_ptr<stbi_uc, void (*)(void*)> data(stbi_load(path.c_str(), &w, &h, &channels, 4), stbi_image_free);
+  if (!data) {
+    const char* reason = stbi_failure_reason();
+    throw std::runtime_error(path + ": " + (reason ? reason : "cannot read image"));
+  }
+  const std::size_t count = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+  std::vector<uint32_t> pixels(count);
+  const stbi_uc* p = data.get();
+  for (std::size_t i = 0; i < count; ++i, p += 4) pixels[i] = pack_rgba(p[0], p[1], p[2], p[3]);
+  return pixels;
+}
+
+}  // namespace tr

@@ -1,0 +1,19 @@
+#pragma once
+// PNG output of any RGBA8 image view (the `render` command, tests), through stb_image_write.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "pipeline/framebuffer.h"
+
+namespace tr {
+
+// Writes the view as an 8-bit RGBA PNG. Throws std::runtime_error("<path>: cannot write PNG") when
+// the file cannot be written, and std::invalid_argument for an empty or inconsistent view.
+void write_png(const std::string& path, const ImageView& image);
+
+// Reads a PNG (or any stb_image format) as packed RGBA (pack_rgba), row 0 at the top, rows tightly
+// packed. For tests and tools. Throws std::runtime_error("<path>: <reason>").
+std::vector<uint32_t> read_png_rgba(const std::string& path, int& w, int& h);
+
+}  // namespace tr

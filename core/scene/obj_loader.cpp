@@ -1,0 +1,322 @@
+#include "scene/obj_loader.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <stdexcept>
+#include <streambuf>
+#include <string_view>
+#include <unordered_map>
+
+#include <tiny_obj_loader.h>
+
+namespace tr {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr std::size_t kMaxTriangles = 50'000'000;
+constexpr std::size_t kMaxVertices = std::size_t{1} << 31;
+constexpr std::size_t kMaxMaterials = std::numeric_limits<uint16_t>::max();  // one more for the default
+// A file with a thousand broken materials should not bury the user in a thousand lines.
+constexpr std::size_t kMaxWarningLines = 8;
+
+[[noreturn]] void fail(const std::string& path, const std::string& reason) {
+  throw std::runtime_error(path + ": " + reason);
+}
+
+class WarningSink {
+ public:
+  explicit WarningSink(LoadWarnings* out) : out_(out) {}
+  void add(std::string line) {
+    if (!out_) return;
+    if (shown_ < kMaxWarningLines) {
+      out_->messages.push_back(std::move(line));
+      ++shown_;
+    } else {
+      ++dropped_;
+    }
+  }
+  void finish() {
+    if (out_ && dropped_ > 0) out_->messages.push_back("... and " + std::to_string(dropped_) + " more warnings");
+  }
+
+ private:
+  LoadWarnings* out_;
+  std::size_t shown_ = 0, dropped_ = 0;
+};
+
+std::string read_whole_file(const std::string& path) {
+  std::error_code ec;
+  const auto status = fs::status(path, ec);
+  if (!fs::exists(status)) fail(path, "file not found");
+  if (fs::is_directory(status)) fail(path, "is a directory, not an OBJ file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) fail(path, std::string("cannot open (") + std::strerror(errno) + ")");
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  in.seekg(0, std::ios::beg);
+  if (size < 0) fail(path, "cannot read");
+  std::string text(static_cast<std::size_t>(size), '\0');
+  if (size > 0 && !in.read(text.data(), size)) fail(path, "read error");
+  return text;
+}
+
+// tinyobjloader reads "nan" and "inf" as 0 without a word, so non-finite coordinates written as
+// text are caught here (overflowing literals such as 1e999 become infinities and are caught after
+// parsing). The same pass collects the mtllib names, to resolve texture paths per MTL file, and
+// counts face lines so that an enormous file is refused before it is parsed.
+struct PreScan {
+  std::vector<std::string> mtllibs;
+  std::size_t face_lines = 0;
+};
+
+PreScan prescan(const std::string& text, const std::string& path) {
+  PreScan scan;
+  std::size_t line_no = 0;
+  std::size_t pos = 0;
+  while (pos < text.size()) {
+    std::size_t end = text.find('\n', pos);
+    if (end == std::string::npos) end = text.size();
+    std::string_view line(text.data() + pos, end - pos);
+    pos = end + 1;
+    ++line_no;
+    const std::size_t first = line.find_first_not_of(" \t");
+    if (first == std::string_view::npos) continue;
+    line.remove_prefix(first);
+    if (const std::size_t hash = line.find('#'); hash != std::string_view::npos) line = line.substr(0, hash);
+    const auto starts = [&](std::string_view kw) {
+      return line.size() > kw.size() && line.substr(0, kw.size()) == kw &&
+             (line[kw.size()] == ' ' || line[kw.size()] == '\t');
+    };
+    if (starts("f")) {
+      ++scan.face_lines;
+    } else if (starts("v") || starts("vn") || starts("vt")) {
+      const std::size_t kw = line.find_first_of(" \t");
+      if (line.find_first_of("nNiI", kw) != std::string_view::npos) {
+        fail(path, "non-finite or malformed coordinate (line " + std::to_string(line_no) + ")");
+      }
+    } else if (starts("mtllib")) {
+      std::size_t p = 6;
+      while (p < line.size()) {
+        const std::size_t b = line.find_first_not_of(" \t\r", p);
+        if (b == std::string_view::npos) break;
+        std::size_t e = line.find_first_of(" \t\r", b);
+        if (e == std::string_view::npos) e = line.size();
+        scan.mtllibs.emplace_back(line.substr(b, e - b));
+        p = e;
+      }
+    }
+  }
+  return scan;
+}
+
+// Feeds tinyobjloader from the buffer already in memory, without a copy.
+class MemoryBuffer : public std::streambuf {
+ public:
+  explicit MemoryBuffer(std::string& text) { setg(text.data(), text.data(), text.data() + text.size()); }
+};
+
+std::vector<std::string> split_lines(const std::string& s) {
+  std::vector<std::string> lines;
+  std::size_t pos = 0;
+  while (pos < s.size()) {
+    std::size_t end = s.find('\n', pos);
+    if (end == std::string::npos) end = s.size();
+    std::string line = s.substr(pos, end - pos);
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ' || line.back() == '.')) line.pop_back();
+    if (!line.empty() && line != ".") lines.push_back(line);
+    pos = end + 1;
+  }
+  return lines;
+}
+
+struct CornerKey {
+  int v, n, t;
+  bool operator==(const CornerKey&) const = default;
+};
+
+struct CornerKeyHash {
+  std::size_t operator()(const CornerKey& k) const {
+    uint64_t h = static_cast<uint32_t>(k.v) * 0x9E3779B97F4A7C15ull;
+    h ^= (h >> 29) + static_cast<uint32_t>(k.n) * 0xBF58476D1CE4E5B9ull;
+    h ^= (h >> 31) + static_cast<uint32_t>(k.t) * 0x94D049BB133111EBull;
+    return static_cast<std::size_t>(h ^ (h >> 32));
+  }
+};
+
+bool finite3(const float* p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); }
+
+// map_Kd is relative to the MTL file that names it. tinyobjloader does not say which MTL a material
+// came from, so each mtllib's directory is tried in order (normally there is just one).
+std::string resolve_texture(const std::string& texname, const fs::path& obj_dir, const std::vector<std::string>& mtllibs) {
+  const fs::path tex(texname);
+  if (tex.is_absolute()) return tex.string();
+  std::vector<fs::path> dirs;
+  for (const std::string& lib : mtllibs) dirs.push_back((obj_dir / fs::path(lib).parent_path()).lexically_normal());
+  if (dirs.empty()) dirs.push_back(obj_dir);
+  for (const fs::path& d : dirs) {
+    std::error_code ec;
+    if (fs::exists(d / tex, ec)) return (d / tex).lexically_normal().string();
+  }
+  return (dirs.front() / tex).lexically_normal().string();
+}
+
+}  // namespace
+
+Model load_obj(const std::string& path, LoadWarnings* warnings) {
+  WarningSink warn(warnings);
+  std::string text = read_whole_file(path);
+  const PreScan scan = prescan(text, path);
+  if (scan.face_lines > kMaxTriangles) fail(path, "more than 50 million faces");
+
+  fs::path obj_dir = fs::path(path).parent_path();
+  if (obj_dir.empty()) obj_dir = ".";
+
+  tinyobj::attrib_t attrib;
+  std::vector<tinyobj::shape_t> shapes;
+  std::vector<tinyobj::material_t> tmaterials;
+  std::string tw, te;
+  {
+    MemoryBuffer buf(text);
+    std::istream in(&buf);
+    tinyobj::MaterialFileReader mtl_reader(obj_dir.string());
+    const bool ok = tinyobj::LoadObj(&attrib, &shapes, &tmaterials, &tw, &te, &in, &mtl_reader,
+                                     /*triangulate=*/true, /*default_vcols_fallback=*/false);
+    if (!ok) {
+      const auto lines = split_lines(te);
+      fail(path, lines.empty() ? std::string("cannot parse") : lines.front());
+    }
+  }
+  std::string().swap(text);
+  for (const std::string& line : split_lines(tw + te)) {
+    // tinyobjloader drops polygons with bad indices with only a warning; a file that lost faces is
+    // not the model its author made.
+    if (line.find("invalid vertex index") != std::string::npos || line.find("out of bounds") != std::string::npos) {
+      fail(path, "face index out of range (" + line + ")");
+    }
+    warn.add(path + ": " + line);
+  }
+
+  const std::size_t nv = attrib.vertices.size() / 3, nn = attrib.normals.size() / 3, nt = attrib.texcoords.size() / 2;
+  for (std::size_t i = 0; i < nv; ++i) {
+    if (!finite3(&attrib.vertices[3 * i])) fail(path, "vertex " + std::to_string(i + 1) + " is not finite");
+  }
+
+  std::size_t triangles = 0;
+  for (const auto& shape : shapes) triangles += shape.mesh.indices.size() / 3;
+  if (triangles == 0) fail(path, "no faces");
+  if (triangles > kMaxTriangles) fail(path, "more than 50 million triangles");
+  if (tmaterials.size() > kMaxMaterials) fail(path, "more than " + std::to_string(kMaxMaterials) + " materials");
+
+  Model model;
+  model.source = path;
+
+  // Materials, with every texture file loaded at most once per call.
+  std::unordered_map<std::string, std::shared_ptr<const Texture>> texture_cache;
+  for (const auto& tm : tmaterials) {
+    Material m;
+    m.name = tm.name;
+    m.diffuse = glm::vec3(tm.diffuse[0], tm.diffuse[1], tm.diffuse[2]);
+    if (!std::isfinite(m.diffuse.x) || !std::isfinite(m.diffuse.y) || !std::isfinite(m.diffuse.z)) {
+      warn.add(path + ": material '" + tm.name + "': Kd is not finite; using the default colour");
+      m.diffuse = Material{}.diffuse;
+    }
+    if (!tm.diffuse_texname.empty()) {
+      const std::string tex_path = resolve_texture(tm.diffuse_texname, obj_dir, scan.mtllibs);
+      auto [it, fresh] = texture_cache.try_emplace(tex_path);
+      if (fresh) {
+        try {
+          it->second = std::make_shared<const Texture>(load_texture(tex_path));
+        } catch (const std::exception& e) {
+          warn.add(path + ": material '" + tm.name + "': " + e.what() + "; using its Kd colour");
+        }
+      }
+      m.texture = it->second;
+    }
+    model.materials.push_back(std::move(m));
+  }
+  const auto default_material = [&]() -> uint16_t {
+    if (model.materials.size() == tmaterials.size()) model.materials.push_back(Material{});
+    return static_cast<uint16_t>(tmaterials.size());
+  };
+
+  Mesh& mesh = model.mesh;
+  mesh.indices.reserve(3 * triangles);
+  mesh.triangle_material.reserve(triangles);
+  std::unordered_map<CornerKey, uint32_t, CornerKeyHash> corners;
+  corners.reserve(std::min<std::size_t>(3 * triangles, nv * 2 + 16));
+  bool recompute_normals = false, bad_normals = false;
+  std::size_t bad_uvs = 0;
+
+  for (const auto& shape : shapes) {
+    const auto& idx = shape.mesh.indices;
+    const std::size_t tris = idx.size() / 3;
+    for (std::size_t t = 0; t < tris; ++t) {
+      const int mat = t < shape.mesh.material_ids.size() ? shape.mesh.material_ids[t] : -1;
+      mesh.triangle_material.push_back(mat >= 0 && static_cast<std::size_t>(mat) < tmaterials.size()
+                                           ? static_cast<uint16_t>(mat)
+                                           : default_material());
+      for (int c = 0; c < 3; ++c) {
+        const tinyobj::index_t& ix = idx[3 * t + c];
+        // Relative (negative) indices are already resolved by tinyobjloader; what is left must be in
+        // range, which it does not check for triangles.
+        if (ix.vertex_index < 0 || static_cast<std::size_t>(ix.vertex_index) >= nv) {
+          fail(path, "face index out of range (position " + std::to_string(ix.vertex_index + 1) + " of " + std::to_string(nv) + ")");
+        }
+        if (ix.normal_index < -1 || (ix.normal_index >= 0 && static_cast<std::size_t>(ix.normal_index) >= nn)) {
+          fail(path, "face index out of range (normal " + std::to_string(ix.normal_index + 1) + " of " + std::to_string(nn) + ")");
+        }
+        if (ix.texcoord_index < -1 || (ix.texcoord_index >= 0 && static_cast<std::size_t>(ix.texcoord_index) >= nt)) {
+          fail(path, "face index out of range (texture coordinate " + std::to_string(ix.texcoord_index + 1) + " of " + std::to_string(nt) + ")");
+        }
+        const CornerKey key{ix.vertex_index, ix.normal_index, ix.texcoord_index};
+        auto [it, fresh] = corners.try_emplace(key, static_cast<uint32_t>(mesh.positions.size()));
+        if (fresh) {
+          if (mesh.positions.size() >= kMaxVertices) fail(path, "more than 2^31 vertices");
+          const float* p = &attrib.vertices[3 * static_cast<std::size_t>(ix.vertex_index)];
+          mesh.positions.emplace_back(p[0], p[1], p[2]);
+          glm::vec3 n(0.0f);
+          if (ix.normal_index >= 0) {
+            const float* q = &attrib.normals[3 * static_cast<std::size_t>(ix.normal_index)];
+            n = glm::vec3(q[0], q[1], q[2]);
+            if (!finite3(q)) bad_normals = true;
+            if (!(glm::dot(n, n) > 0.0f) || !std::isfinite(glm::dot(n, n))) recompute_normals = true;
+          } else {
+            recompute_normals = true;
+          }
+          mesh.normals.push_back(n);
+          glm::vec2 uv(0.0f);
+          if (ix.texcoord_index >= 0) {
+            const float* q = &attrib.texcoords[2 * static_cast<std::size_t>(ix.texcoord_index)];
+            uv = glm::vec2(q[0], q[1]);
+            if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) {
+              uv = glm::vec2(0.0f);
+              ++bad_uvs;
+            }
+          }
+          mesh.uvs.push_back(uv);
+        }
+        mesh.indices.push_back(it->second);
+      }
+    }
+  }
+
+  if (bad_normals) warn.add(path + ": some normals are not finite; all normals recomputed");
+  if (bad_uvs > 0) warn.add(path + ": " + std::to_string(bad_uvs) + " texture coordinates are not finite; replaced by (0, 0)");
+  if (recompute_normals) {
+    compute_vertex_normals(mesh);
+  } else {
+    for (glm::vec3& n : mesh.normals) n = glm::normalize(n);
+  }
+  if (model.materials.empty()) model.materials.push_back(Material{});
+  model.update_bounds();
+  warn.finish();
+  return model;
+}
+
+}  // namespace tr

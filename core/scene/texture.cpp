@@ -1,0 +1,72 @@
+#include "scene/texture.h"
+
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+#include <system_error>
+
+#include <stb/stb_image.h>
+
+#include "pipeline/framebuffer.h"
+
+namespace tr {
+
+namespace {
+
+[[noreturn]] void fail(const std::string& path, const std::string& reason) {
+  throw std::runtime_error(path + ": " + reason);
+}
+
+std::string stb_reason() {
+  const char* r = stbi_failure_reason();
+  return r ? r : "unknown error";
+}
+
+}  // namespace
+
+Texture load_texture(const std::string& path) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(status)) fail(path, "file not found");
+  if (std::filesystem::is_directory(status)) fail(path, "is a directory, not an image");
+
+  // The header is enough to refuse an enormous image before stb allocates for it.
+  int w = 0, h = 0, channels = 0;
+  if (!stbi_info(path.c_str(), &w, &h, &channels)) fail(path, "not a readable image (" + stb_reason() + ")");
+  if (w <= 0 || h <= 0) fail(path, "image has no pixels");
+  if (w > kMaxTextureSide || h > kMaxTextureSide) {
+    fail(path, "image is " + std::to_string(w) + " x " + std::to_string(h) + ", larger than the limit of " +
+                   std::to_string(kMaxTextureSide) + " per side");
+  }
+
+  std::unique_ptr<stbi_uc, void (*)(void*)> data(stbi_load(path.c_str(), &w, &h, &channels, 4), stbi_image_free);
+  if (!data) fail(path, "cannot decode image (" + stb_reason() + ")");
+
+  Texture tex;
+  tex.width = w;
+  tex.height = h;
+  tex.source = path;
+  const std::size_t count = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+  tex.texels.resize(count);
+  const stbi_uc* p = data.get();
+  for (std::size_t i = 0; i < count; ++i, p += 4) tex.texels[i] = pack_rgba(p[0], p[1], p[2], p[3]);
+  return tex;
+}
+
+Texture make_checker_texture() {
+  constexpr int kSide = 256, kSquare = 32;
+  Texture tex;
+  tex.width = kSide;
+  tex.height = kSide;
+  tex.source = "checker";
+  tex.texels.resize(static_cast<std::size_t>(kSide) * kSide);
+  const uint32_t light = pack_rgba(255, 255, 255), dark = pack_rgba(64, 64, 64);
+  for (int ty = 0; ty < kSide; ++ty) {
+    for (int tx = 0; tx < kSide; ++tx) {
+      tex.texels[static_cast<std::size_t>(ty) * kSide + tx] = ((tx / kSquare + ty / kSquare) % 2 == 0) ? light : dark;
+    }
+  }
+  return tex;
+}
+
+}  // namespace tr
