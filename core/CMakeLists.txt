@@ -8,3 +8,5 @@ target_link_libraries(tilerast_core
   PRIVATE tinyobjloader::tinyobjloader PkgConfig::STB Threads::Threads)
 target_compile_definitions(tilerast_core PUBLIC GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL
   TILERAST_ASSET_DIR="${TILERAST_ASSET_DIR}")
+# The SIMD kernels and their dispatch (simd/) are compiled into this library.
+target_link_libraries(tilerast_core PRIVATE tilerast_simd)

@@ -1,0 +1,23 @@
+#pragma once
+// Raster backends and their selection. The kernels live in simd/ (one source compiled per ISA);
+// this header is what the rest of the program sees.
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "pipeline/raster.h"
+
+namespace tr {
+
+enum class Backend { Scalar, Sse41, Avx2, Avx512 };
+
+const char* backend_name(Backend b);
+std::optional<Backend> parse_backend(std::string_view name);  // scalar|sse41|avx2|avx512
+bool backend_supported(Backend b);                             // compiled in and the CPU has it
+Backend best_backend();
+std::vector<Backend> supported_backends();                     // scalar first
+RasterTileFn backend_raster_fn(Backend b);                    // requires backend_supported(b)
+std::string cpu_isa_summary();                                 // e.g. "sse4.1 avx2 avx512f ..."
+
+}  // namespace tr

@@ -1,0 +1,41 @@
+#pragma once
+// Clipping in homogeneous clip space (OpenGL conventions: -w <= x, y, z <= w).
+#include <cstdint>
+
+#include <glm/glm.hpp>
+
+namespace tr {
+
+inline constexpr int kMaxVaryings = 11;
+
+struct ClipVertex {
+  glm::vec4 pos;
+  float var[kMaxVaryings];
+};
+
+// Plane bits of an outcode. The view planes (x, y at +-w) only reject; clipping uses near, far and
+// the guard-band planes (x, y at +-g*w), which keep snapped coordinates inside the fixed-point range.
+enum : uint32_t {
+  kOutLeft = 1u << 0, kOutRight = 1u << 1, kOutBottom = 1u << 2, kOutTop = 1u << 3,
+  kOutNear = 1u << 4, kOutFar = 1u << 5,
+  kOutGuardLeft = 1u << 6, kOutGuardRight = 1u << 7, kOutGuardBottom = 1u << 8, kOutGuardTop = 1u << 9,
+  kOutView = kOutLeft | kOutRight | kOutBottom | kOutTop | kOutNear | kOutFar,
+  kOutClip = kOutNear | kOutFar | kOutGuardLeft | kOutGuardRight | kOutGuardBottom | kOutGuardTop,
+};
+
+struct GuardBand {
+  float gx = 1.0f, gy = 1.0f;  // guard planes at x = +-gx * w, y = +-gy * w
+};
+GuardBand guard_band_for(int width, int height);
+
+uint32_t outcode(const glm::vec4& p, const GuardBand& g);
+
+// Clips the triangle a, b, c against every plane in `planes` (kOutClip bits). Writes the resulting
+// convex polygon (0 or 3..9 vertices) to out and returns its vertex count. Each intersection is
+// computed from the inside vertex towards the outside one, so an edge shared by two triangles is
+// cut at bit-identical points whichever triangle is clipped (no cracks along clip planes).
+int clip_triangle(const ClipVertex& a, const ClipVertex& b, const ClipVertex& c, uint32_t planes,
+                  const GuardBand& g, int varying_count, ClipVertex* out);
+inline constexpr int kMaxClipVertices = 9;
+
+}  // namespace tr

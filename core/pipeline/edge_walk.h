@@ -1,0 +1,101 @@
+#pragma once
+// The exact scanline walk shared by every backend: for each pixel row of a triangle, the span of
+// pixel centres it covers, from integer edge stepping on the snapped vertices.
+//
+// The triangle is walked as a flat-bottom upper half and a flat-top lower half, but without a split
+// vertex: the long edge (top -> bottom) is one side throughout, and the other side switches from the
+// top -> middle edge to the middle -> bottom edge at the first row whose centre is at or below the
+// middle vertex. Every x is an exact rational intercept reduced with an integer DDA, so no rounding
+// happens anywhere and the covered set equals the edge-function definition with the top-left rule.
+//
+// Functions here are `static inline` on purpose: SIMD translation units include this header with
+// their own -m flags, and internal linkage keeps the linker from merging an AVX-512 copy into the
+// baseline code.
+#include <cstdint>
+
+#include "pipeline/fixed_point.h"
+#include "pipeline/screen_triangle.h"
+
+namespace tr {
+
+// x_first(row) = ceil(N / D) for N = (xa - 128) * dy + (256 * row + 128 - ya) * dx, D = 256 * dy:
+// the first pixel whose centre is at or right of the edge on that row. Kept as N = q * D + r with
+// 0 <= r < D and advanced by N += 256 * dx per row. |N| < 2^50 (see fixed_point.h).
+struct EdgeDda {
+  int64_t q, r, d, step_q, step_r;
+};
+
+static inline void edge_dda_init(EdgeDda& e, int32_t xa, int32_t ya, int32_t xb, int32_t yb, int32_t row) {
+  const int64_t dy = int64_t(yb) - ya, dx = int64_t(xb) - xa;
+  const int64_t n = (int64_t(xa) - kSubpixelHalf) * dy + (pixel_centre_fixed(row) - ya) * dx;
+  e.d = dy * kSubpixelOne;
+  e.q = floor_div(n, e.d);
+  e.r = n - e.q * e.d;
+  const int64_t s = dx * kSubpixelOne;
+  e.step_q = floor_div(s, e.d);
+  e.step_r = s - e.step_q * e.d;
+}
+
+static inline int32_t edge_dda_x(const EdgeDda& e) { return static_cast<int32_t>(e.q + (e.r != 0)); }
+
+static inline void edge_dda_step(EdgeDda& e) {
+  e.q += e.step_q;
+  e.r += e.step_r;
+  if (e.r >= e.d) {
+    e.r -= e.d;
+    ++e.q;
+  }
+}
+
+struct ScanlineWalk {
+  int32_t top, mid, bot;  // vertex indices sorted by (y, x)
+  bool mid_left;          // the short edges bound the span on the left
+  int32_t mid_row;        // first row using the middle -> bottom edge
+  int32_t row;            // the row the DDAs currently stand on
+  EdgeDda lng, upper, lower;
+};
+
+// Rows a triangle covers: [first_row, end_row).
+static inline int32_t triangle_first_row(const ScreenTriangle& t) {
+  return first_centre_at_or_after(t.y[0]);  // v0 is the topmost vertex
+}
+
+static inline void scanline_walk_init(ScanlineWalk& w, const ScreenTriangle& t, int32_t row) {
+  // v0 is the minimum (y, x) already; order v1, v2.
+  const bool swap = (t.y[2] < t.y[1]) || (t.y[2] == t.y[1] && t.x[2] < t.x[1]);
+  w.top = 0;
+  w.mid = swap ? 2 : 1;
+  w.bot = swap ? 1 : 2;
+  const int64_t xt = t.x[w.top], yt = t.y[w.top], xm = t.x[w.mid], ym = t.y[w.mid], xb = t.x[w.bot], yb = t.y[w.bot];
+  w.mid_left = (xb - xt) * (ym - yt) - (xm - xt) * (yb - yt) > 0;
+  w.mid_row = first_centre_at_or_after(ym);
+  w.row = row;
+  edge_dda_init(w.lng, t.x[w.top], t.y[w.top], t.x[w.bot], t.y[w.bot], row);
+  if (row < w.mid_row) {
+    edge_dda_init(w.upper, t.x[w.top], t.y[w.top], t.x[w.mid], t.y[w.mid], row);
+  }
+  // The lower edge starts when the walk reaches mid_row (it may be horizontal, then never used).
+  if (row >= w.mid_row && yb > ym) edge_dda_init(w.lower, t.x[w.mid], t.y[w.mid], t.x[w.bot], t.y[w.bot], row);
+}
+
+// Span [x_begin, x_end) of the current row; may be empty (x_end <= x_begin).
+static inline void scanline_walk_span(const ScanlineWalk& w, int32_t& x_begin, int32_t& x_end) {
+  const int32_t xl = edge_dda_x(w.lng);
+  const int32_t xs = edge_dda_x(w.row < w.mid_row ? w.upper : w.lower);
+  x_begin = w.mid_left ? xs : xl;
+  x_end = w.mid_left ? xl : xs;
+}
+
+static inline void scanline_walk_next(ScanlineWalk& w, const ScreenTriangle& t) {
+  edge_dda_step(w.lng);
+  ++w.row;
+  if (w.row < w.mid_row) {
+    edge_dda_step(w.upper);
+  } else if (w.row == w.mid_row) {
+    if (t.y[w.bot] > t.y[w.mid]) edge_dda_init(w.lower, t.x[w.mid], t.y[w.mid], t.x[w.bot], t.y[w.bot], w.row);
+  } else {
+    edge_dda_step(w.lower);
+  }
+}
+
+}  // namespace tr

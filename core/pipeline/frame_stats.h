@@ -1,0 +1,44 @@
+#pragma once
+#include <cstdint>
+
+namespace tr {
+
+// What happened to the triangles of one frame. Every submitted triangle lands in exactly one of
+// culled_instance, culled_backface, culled_outside, dropped_invalid, dropped_degenerate,
+// dropped_empty or drawn (a clipped triangle counts in `clipped` as well, and its pieces may be
+// dropped as degenerate or empty; it counts as drawn when at least one piece is binned).
+struct FrameStats {
+  uint64_t triangles_submitted = 0;
+  uint64_t culled_instance = 0;     // in instances whose bounding sphere is outside the frustum
+  uint64_t culled_backface = 0;
+  uint64_t culled_outside = 0;      // entirely outside one frustum plane
+  uint64_t clipped = 0;             // crossed the near/far plane or the guard band and were clipped
+  uint64_t dropped_invalid = 0;     // NaN or infinite coordinates
+  uint64_t dropped_degenerate = 0;  // zero area after snapping
+  uint64_t dropped_empty = 0;       // cover no pixel centre (or lie outside the frame)
+  uint64_t drawn = 0;               // reached the raster stage
+  uint64_t screen_triangles = 0;    // ScreenTriangles set up (clipping may make several of one)
+  uint64_t bin_entries = 0;         // tile references written
+  uint64_t full_tile_entries = 0;   // of which whole covered tiles
+  uint64_t pixels_covered = 0;      // centres covered (before the depth test)
+  uint64_t pixels_shaded = 0;       // fragments written
+  uint64_t lines_drawn = 0;
+
+  void add_geometry(const FrameStats& o) {
+    triangles_submitted += o.triangles_submitted;
+    culled_instance += o.culled_instance;
+    culled_backface += o.culled_backface;
+    culled_outside += o.culled_outside;
+    clipped += o.clipped;
+    dropped_invalid += o.dropped_invalid;
+    dropped_degenerate += o.dropped_degenerate;
+    dropped_empty += o.dropped_empty;
+    drawn += o.drawn;
+    screen_triangles += o.screen_triangles;
+    bin_entries += o.bin_entries;
+    full_tile_entries += o.full_tile_entries;
+    lines_drawn += o.lines_drawn;
+  }
+};
+
+}  // namespace tr

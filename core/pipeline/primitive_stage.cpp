@@ -1,0 +1,143 @@
+#include "pipeline/primitive_stage.h"
+
+#include <array>
+#include <cmath>
+
+#include "pipeline/shade_scalar.h"
+
+namespace tr {
+namespace {
+
+// Sign of det[x y w] of the three clip-space vertices: the facing of a triangle even when some of
+// its vertices are behind the eye (positive = counter-clockwise = front, as the y-up NDC area).
+double homogeneous_orientation(const glm::vec4& a, const glm::vec4& b, const glm::vec4& c) {
+  const double ax = a.x, ay = a.y, aw = a.w, bx = b.x, by = b.y, bw = b.w, cx = c.x, cy = c.y, cw = c.w;
+  return ax * (by * cw - bw * cy) - ay * (bx * cw - bw * cx) + aw * (bx * cy - by * cx);
+}
+
+struct Emitter {
+  const PrimitiveStageParams& p;
+  PrimitiveOutput& out;
+  BinStats bin_stats;
+  uint32_t triangle_bytes;
+
+  // Returns true when the triangle reached the raster stage.
+  bool emit(const SetupInput& in, const SetupParams& sp, SetupResult& result) {
+    if (p.wireframe) {
+      const int64_t area2 = signed_area2(std::array<int32_t, 3>{in.v[0].x, in.v[1].x, in.v[2].x}.data(),
+                                         std::array<int32_t, 3>{in.v[0].y, in.v[1].y, in.v[2].y}.data());
+      const bool front = area2 < 0;
+      if (area2 == 0) return result = SetupResult::Degenerate, false;
+      if ((sp.cull == CullMode::Back && !front) || (sp.cull == CullMode::Front && front)) return result = SetupResult::Backface, false;
+      for (int i = 0; i < 3; ++i) {
+        const ProjectedVertex& a = in.v[i];
+        const ProjectedVertex& b = in.v[(i + 1) % 3];
+        out.lines->push_back({a.x, a.y, b.x, b.y});
+      }
+      out.stats->lines_drawn += 3;
+      result = SetupResult::Ok;
+      return true;
+    }
+    ScreenTriangle* t = out.bins->reserve(triangle_bytes);
+    result = setup_triangle(in, sp, t);
+    if (result != SetupResult::Ok) return false;
+    const uint32_t ref = out.bins->commit(triangle_bytes);
+    out.bins->bin(*t, ref, *p.grid, bin_stats);
+    ++out.stats->screen_triangles;
+    return true;
+  }
+};
+
+}  // namespace
+
+void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, std::size_t tri_end, PrimitiveOutput& out) {
+  const Mesh& mesh = *p.mesh;
+  const VertexBuffer& vb = *p.vertices;
+  FrameStats& st = *out.stats;
+  const int nvar = p.layout.count;
+  Emitter em{p, out, {}, screen_triangle_bytes(nvar + (p.flat_lighting ? 1 : 0))};
+  SetupParams sp = p.setup;
+  float flat_k[3];
+  if (p.flat_lighting) sp.constant = flat_k;
+  ClipVertex poly[kMaxClipVertices];
+  ProjectedVertex projected[kMaxClipVertices];
+
+  for (std::size_t tri = tri_begin; tri < tri_end; ++tri) {
+    ++st.triangles_submitted;
+    const uint32_t i0 = mesh.indices[3 * tri], i1 = mesh.indices[3 * tri + 1], i2 = mesh.indices[3 * tri + 2];
+    const uint32_t c0 = vb.outcode[i0], c1 = vb.outcode[i1], c2 = vb.outcode[i2];
+    if ((c0 | c1 | c2) & kVertexInvalid) {
+      ++st.dropped_invalid;
+      continue;
+    }
+    if (c0 & c1 & c2 & kOutView) {
+      ++st.culled_outside;
+      continue;
+    }
+    const uint16_t mat = mesh.triangle_material.empty() ? 0 : mesh.triangle_material[tri];
+    sp.draw = p.draw_of_material[mat < p.material_count ? mat : 0];
+    if (p.flat_lighting) {
+      const glm::vec3 &w0 = vb.world[i0], &w1 = vb.world[i1], &w2 = vb.world[i2];
+      const glm::vec3 n = glm::cross(w1 - w0, w2 - w0);
+      const glm::vec3 centroid = (w0 + w1 + w2) / 3.0f;
+      const float nn[3] = {n.x, n.y, n.z}, pc[3] = {centroid.x, centroid.y, centroid.z};
+      ref::light_factor(*p.flat_lighting, nn, pc, p.point_lights, flat_k);
+    }
+
+    SetupResult result;
+    if (((c0 | c1 | c2) & kOutClip) == 0) {
+      const SetupInput in{{vb.screen[i0], vb.screen[i1], vb.screen[i2]}, {vb.varyings(i0), vb.varyings(i1), vb.varyings(i2)}};
+      if (em.emit(in, sp, result)) {
+        ++st.drawn;
+      } else if (result == SetupResult::Backface) {
+        ++st.culled_backface;
+      } else if (result == SetupResult::Degenerate) {
+        ++st.dropped_degenerate;
+      } else {
+        ++st.dropped_empty;
+      }
+      continue;
+    }
+
+    // Clipping. Facing comes from the clip-space vertices (valid with vertices behind the eye);
+    // pieces whose snapped area disagrees with it are slivers and are dropped as degenerate.
+    ++st.clipped;
+    const double orient = homogeneous_orientation(vb.clip[i0], vb.clip[i1], vb.clip[i2]);
+    if (orient == 0.0 || !std::isfinite(orient)) {
+      ++st.dropped_degenerate;
+      continue;
+    }
+    const bool front = orient > 0.0;
+    if ((sp.cull == CullMode::Back && !front) || (sp.cull == CullMode::Front && front)) {
+      ++st.culled_backface;
+      continue;
+    }
+    SetupParams piece = sp;
+    piece.cull = sp.cull == CullMode::None ? CullMode::None : (front ? CullMode::Back : CullMode::Front);
+    ClipVertex a, b, c;
+    a.pos = vb.clip[i0];
+    b.pos = vb.clip[i1];
+    c.pos = vb.clip[i2];
+    for (int k = 0; k < nvar; ++k) {
+      a.var[k] = vb.varyings(i0)[k];
+      b.var[k] = vb.varyings(i1)[k];
+      c.var[k] = vb.varyings(i2)[k];
+    }
+    const int n = clip_triangle(a, b, c, (c0 | c1 | c2) & kOutClip, p.guard, nvar, poly);
+    for (int k = 0; k < n; ++k) projected[k] = project_vertex(poly[k].pos, p.setup.viewport, p.setup.perspective);
+    bool any = false, any_empty = false;
+    for (int k = 1; k + 1 < n; ++k) {
+      const SetupInput in{{projected[0], projected[k], projected[k + 1]}, {poly[0].var, poly[k].var, poly[k + 1].var}};
+      if (em.emit(in, piece, result)) any = true;
+      else if (result == SetupResult::Empty) any_empty = true;
+    }
+    if (any) ++st.drawn;
+    else if (n == 0) ++st.culled_outside;
+    else if (any_empty) ++st.dropped_empty;
+    else ++st.dropped_degenerate;
+  }
+  st.bin_entries += em.bin_stats.entries;
+  st.full_tile_entries += em.bin_stats.full_tiles;
+}
+
+}  // namespace tr

@@ -1,0 +1,59 @@
+#pragma once
+// The contract between binning and every raster backend (scalar reference and SIMD kernels): a
+// tile to fill, the triangles binned to it in submission order, and where to write.
+// Plain data only, so that SIMD translation units can include it without pulling in code.
+#include <cstddef>
+#include <cstdint>
+
+#include "pipeline/draw_state.h"
+#include "pipeline/screen_triangle.h"
+
+namespace tr {
+
+struct TileRect {
+  int x0, y0, x1, y1;  // pixels, [x0, x1) x [y0, y1), inside the frame
+};
+
+struct RasterTarget {
+  uint32_t* color;     // row y starts at color + y * stride
+  float* depth;
+  uint32_t* overdraw;  // null unless overdraw counting is on
+  int stride;          // pixels, a multiple of 16
+};
+
+// A bin reference: the triangle's byte offset in its chunk's arena in 16-byte granules (bits 0-30),
+// and bit 31 set when the triangle covers every pixel of the tile (no coverage test needed).
+inline constexpr uint32_t kBinFullTile = 0x80000000u;
+inline const ScreenTriangle* binned_triangle(const std::byte* arena, uint32_t ref) {
+  return reinterpret_cast<const ScreenTriangle*>(arena + static_cast<std::size_t>(ref & ~kBinFullTile) * 16u);
+}
+
+// The references one geometry chunk binned to this tile. A tile replays chunk 0, chunk 1, ... so
+// triangles are drawn in submission order whatever thread produced them.
+struct BinRange {
+  const std::byte* arena;
+  const uint32_t* refs;
+  uint32_t count;
+};
+
+struct TileWork {
+  RasterTarget target;
+  TileRect rect;
+  const DrawState* draws;
+  const BinRange* bins;
+  int bin_count;
+  uint32_t clear_color;  // the tile pass clears colour to this and depth to 0 first
+  bool clear = true;
+};
+
+struct RasterCounters {
+  uint64_t pixels_covered = 0;  // centres inside a triangle (before the depth test)
+  uint64_t pixels_shaded = 0;   // fragments that passed the depth test and were written
+};
+
+using RasterTileFn = void (*)(const TileWork&, RasterCounters&);
+
+// The scalar reference: the specification every SIMD backend must match byte for byte.
+void raster_tile_scalar(const TileWork& work, RasterCounters& counters);
+
+}  // namespace tr

@@ -1,0 +1,39 @@
+#pragma once
+// The compact triangle that setup hands to binning and rasterization. It holds only what the
+// raster stage reads: snapped vertices, the pixel bounding box and the attribute planes.
+#include <cstdint>
+
+namespace tr {
+
+// An attribute plane over the triangle's pixels. At pixel (x, y), with (ox, oy) the triangle's
+// bounding-box origin (bx0, by0):
+//   fy = float(y - oy) + 0.5f;  row = c + dy * fy;      (once per row)
+//   fx = float(x - ox) + 0.5f;  value = row + dx * fx;  (per pixel)
+// Every backend evaluates exactly these IEEE operations in this order, so values are bit-identical.
+struct Plane {
+  float c, dx, dy;
+};
+
+inline float plane_row(const Plane& p, int y, int oy) { return p.c + p.dy * (static_cast<float>(y - oy) + 0.5f); }
+
+struct alignas(16) ScreenTriangle {
+  int32_t x[3], y[3];            // snapped 24.8 fixed point; v0 = the minimum (y, x); winding kept
+  int16_t bx0, by0, bx1, by1;    // pixels whose centres may be covered, clamped to the frame, [0, 1)
+  uint16_t draw;                 // index of the DrawState this triangle uses
+  uint8_t plane_count;           // attribute planes that follow this header
+  uint8_t flags;                 // reserved
+  Plane depth;                   // 1/w (perspective) or 1 - z01 (orthographic); larger is closer
+  // followed by plane_count Planes (layout in DrawState)
+
+  const Plane* planes() const { return reinterpret_cast<const Plane*>(this + 1); }
+  Plane* planes() { return reinterpret_cast<Plane*>(this + 1); }
+};
+static_assert(sizeof(ScreenTriangle) == 48);
+
+// Bytes one triangle with `plane_count` attribute planes occupies in an arena (16-byte granules).
+inline constexpr uint32_t screen_triangle_bytes(int plane_count) {
+  return (static_cast<uint32_t>(sizeof(ScreenTriangle)) + 12u * plane_count + 15u) & ~15u;
+}
+inline constexpr int kMaxAttributePlanes = 11;
+
+}  // namespace tr

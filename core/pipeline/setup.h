@@ -1,0 +1,54 @@
+#pragma once
+// Projection, snapping and triangle setup: clip-space vertices in, a ScreenTriangle out.
+#include <cstdint>
+
+#include <glm/glm.hpp>
+
+#include "pipeline/screen_triangle.h"
+
+namespace tr {
+
+struct Viewport {
+  int width = 1, height = 1;
+};
+
+// A vertex after the divide by w and the viewport, snapped to 24.8 fixed point (row 0 at the top).
+struct ProjectedVertex {
+  int32_t x, y;
+  float depth;  // 1/w (perspective) or 1 - z01 (orthographic): larger is closer
+  float inv_w;  // 1/w (1 under an orthographic projection)
+};
+
+// Requires a finite position with w > 0 inside the guard band (the clipper guarantees it).
+ProjectedVertex project_vertex(const glm::vec4& clip, const Viewport& vp, bool perspective);
+
+enum class CullMode : uint8_t { Back, Front, None };
+
+enum class SetupResult : uint8_t { Ok, Backface, Degenerate, Empty };
+
+// Twice the signed area in pixel fixed point, y down: negative = counter-clockwise in the image,
+// which is front-facing (SCENES.md).
+inline int64_t signed_area2(const int32_t x[3], const int32_t y[3]) {
+  return (int64_t(x[1]) - x[0]) * (int64_t(y[2]) - y[0]) - (int64_t(x[2]) - x[0]) * (int64_t(y[1]) - y[0]);
+}
+
+struct SetupInput {
+  ProjectedVertex v[3];
+  const float* var[3];  // varying_count floats per vertex (attribute values, not yet divided by w)
+};
+
+struct SetupParams {
+  Viewport viewport;
+  CullMode cull = CullMode::Back;
+  bool perspective = true;
+  int varying_count = 0;        // planes made from varyings
+  const float* constant = nullptr;  // when set, one more plane holding these 3 values (flat lighting)
+  uint16_t draw = 0;
+};
+
+// Builds the triangle at `out` (room for screen_triangle_bytes(varying_count + 1)). Rotates the
+// vertices so that v0 is the minimum (y, x), which makes coverage and every attribute plane
+// independent of which vertex the triangle was given first.
+SetupResult setup_triangle(const SetupInput& in, const SetupParams& p, ScreenTriangle* out);
+
+}  // namespace tr

@@ -1,0 +1,56 @@
+#pragma once
+// Binning: every ScreenTriangle goes to the bins of the tiles it may cover. Each geometry chunk owns
+// its arena and its per-tile lists (no atomics, no locks); a tile replays the chunks in order.
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "pipeline/raster.h"
+
+namespace tr {
+
+struct TileGrid {
+  int tile_size = 64, shift = 6;
+  int tiles_x = 0, tiles_y = 0;
+  int width = 0, height = 0;
+
+  TileGrid() = default;
+  TileGrid(int w, int h, int tile);  // tile: a power of two in 16..128
+  int count() const { return tiles_x * tiles_y; }
+  TileRect rect(int tile) const;
+};
+
+struct BinStats {
+  uint64_t entries = 0, full_tiles = 0;
+};
+
+class ChunkBins {
+ public:
+  void reset(int tile_count);
+
+  // Room for one triangle of `bytes`; commit() keeps it, otherwise the next reserve reuses it.
+  ScreenTriangle* reserve(uint32_t bytes);
+  uint32_t commit(uint32_t bytes);  // returns the triangle's reference (granule offset)
+
+  // Bins the triangle committed as `ref` to the tiles it touches.
+  void bin(const ScreenTriangle& t, uint32_t ref, const TileGrid& grid, BinStats& stats);
+
+  // Sorts the references by tile (stable, so submission order is kept within a tile).
+  void finalize(int tile_count);
+
+  BinRange range(int tile) const {
+    return {arena_.data(), sorted_.data() + offsets_[tile], offsets_[tile + 1] - offsets_[tile]};
+  }
+  uint32_t count(int tile) const { return offsets_[tile + 1] - offsets_[tile]; }
+
+ private:
+  struct Entry {
+    uint32_t tile, ref;
+  };
+  std::vector<std::byte> arena_;
+  std::size_t used_ = 0;
+  std::vector<Entry> entries_;
+  std::vector<uint32_t> offsets_, sorted_, cursor_;
+};
+
+}  // namespace tr

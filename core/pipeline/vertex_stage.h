@@ -1,0 +1,54 @@
+#pragma once
+// The vertex stage: each vertex of an instance transformed once per frame to clip space, with its
+// outcode, its snapped screen position (when no clipping can move it) and its varyings.
+#include <cstdint>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "pipeline/clip.h"
+#include "pipeline/draw_state.h"
+#include "pipeline/setup.h"
+#include "scene/mesh.h"
+
+namespace tr {
+
+// Which varyings an instance's vertices carry, as offsets into its per-vertex float array.
+struct VaryingLayout {
+  int8_t uv = -1, normal = -1, light = -1, world = -1;
+  int8_t count = 0;
+  bool world_positions = false;  // keep world positions (flat shading's face normals)
+};
+
+struct InstanceTransform {
+  glm::mat4 mvp{1.0f}, model{1.0f};
+  glm::mat3 normal{1.0f};  // inverse transpose of the model matrix's upper 3x3
+};
+
+inline constexpr uint32_t kVertexInvalid = 1u << 15;  // NaN or infinite clip coordinates
+
+struct VertexBuffer {
+  std::vector<glm::vec4> clip;
+  std::vector<uint32_t> outcode;
+  std::vector<ProjectedVertex> screen;  // valid where (outcode & (kOutClip | kVertexInvalid)) == 0
+  std::vector<glm::vec3> world;         // when layout.world_positions
+  std::vector<float> var;               // layout.count per vertex
+  int var_count = 0;
+
+  void resize(std::size_t vertices, const VaryingLayout& layout);  // keeps capacity
+  const float* varyings(std::size_t v) const { return var.data() + v * var_count; }
+};
+
+struct VertexStageParams {
+  InstanceTransform xf;
+  VaryingLayout layout;
+  Viewport viewport;
+  GuardBand guard;
+  bool perspective = true;
+  const DrawState* lighting = nullptr;  // Gouraud: lights for the per-vertex factor
+  bool point_lights = false;
+};
+
+void run_vertex_stage(const Mesh& mesh, const VertexStageParams& p, std::size_t begin, std::size_t end, VertexBuffer& out);
+
+}  // namespace tr

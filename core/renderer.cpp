@@ -1,0 +1,394 @@
+// The frame, stage by stage:
+//   1 instance cull   bounding sphere against the six frustum planes
+//   2 vertex stage    parallel over vertex ranges (each vertex once)
+//   3 primitive stage parallel over fixed chunks of triangles; each chunk bins into its own lists
+//   4 raster stage    parallel over tiles, heaviest first; a tile replays chunk 0, 1, ... in order
+//   5 lines / points  wireframe edges and points, in submission order, after the triangles
+// Buffers live in Impl and are reused frame to frame, so a steady-state frame does not allocate.
+#include "renderer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#include <glm/gtc/matrix_inverse.hpp>
+#include <oneapi/tbb/enumerable_thread_specific.h>
+#include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/task_arena.h>
+
+#include "pipeline/fixed_point.h"
+#include "pipeline/lines.h"
+#include "pipeline/primitive_stage.h"
+#include "pipeline/tile_bins.h"
+#include "pipeline/vertex_stage.h"
+
+namespace tr {
+namespace {
+
+// Frames smaller than this run on the calling thread: a task costs microseconds and such a frame
+// (the console scene is ~0.1 ms) would spend more on handing out work than on the work.
+constexpr std::size_t kSmallFramePixels = 100'000;
+constexpr std::size_t kSmallFrameTriangles = 20'000;
+constexpr std::size_t kVertexBlock = 8192;
+
+struct InstanceWork {
+  const ModelInstance* instance = nullptr;
+  bool visible = false;
+  VertexStageParams vertex;
+  PrimitiveStageParams primitive;
+  std::vector<uint16_t> draw_of_material;
+  VertexBuffer vertices;
+};
+
+struct Chunk {
+  int instance;
+  std::size_t begin, end;
+};
+
+void fill_lighting(const Lights& lights, DrawState& ds) {
+  if (lights.directional.size() > static_cast<std::size_t>(kMaxLights) ||
+      lights.point.size() > static_cast<std::size_t>(kMaxLights)) {
+    throw std::invalid_argument("at most " + std::to_string(kMaxLights) + " directional and " +
+                                std::to_string(kMaxLights) + " point lights are supported");
+  }
+  for (int c = 0; c < 3; ++c) ds.ambient[c] = lights.ambient[c];
+  ds.dir_count = static_cast<int32_t>(lights.directional.size());
+  for (int i = 0; i < ds.dir_count; ++i) {
+    const DirectionalLight& l = lights.directional[i];
+    const float len = glm::length(l.direction);
+    const glm::vec3 d = len > 0.0f ? l.direction / len : glm::vec3(0.0f);
+    for (int c = 0; c < 3; ++c) {
+      ds.dir[i][c] = d[c];
+      ds.dir_scale[i][c] = l.intensity * l.color[c];
+    }
+  }
+  ds.point_count = static_cast<int32_t>(lights.point.size());
+  for (int i = 0; i < ds.point_count; ++i) {
+    const PointLight& l = lights.point[i];
+    for (int c = 0; c < 3; ++c) {
+      ds.point_pos[i][c] = l.position[c];
+      ds.point_scale[i][c] = l.intensity * l.color[c];
+    }
+  }
+}
+
+uint32_t to_byte(float v) { return static_cast<uint32_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); }
+
+bool sphere_outside(const std::array<glm::vec4, 6>& planes, const BoundingSphere& s) {
+  for (const glm::vec4& p : planes) {
+    if (glm::dot(glm::vec3(p), s.center) + p.w < -s.radius) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+struct Renderer::Impl {
+  RendererConfig config;
+  RasterTileFn raster = raster_tile_scalar;
+  tbb::task_arena arena;
+
+  std::vector<InstanceWork> instances;
+  std::vector<DrawState> draws;
+  DrawState lighting;
+  std::vector<Chunk> chunks;
+  std::vector<ChunkBins> bins;
+  std::vector<FrameStats> chunk_stats;
+  std::vector<std::vector<LineSegment>> chunk_lines;
+  std::vector<uint32_t> tile_order, tile_weight;
+  std::vector<RasterCounters> tile_counters;
+  tbb::enumerable_thread_specific<std::vector<BinRange>> tile_ranges;
+
+  int thread_count() const {
+    const int hw = std::max(1u, std::thread::hardware_concurrency());
+    return config.threads > 0 ? config.threads : hw;
+  }
+
+  void reset_arena() {
+    arena.terminate();
+    arena.initialize(thread_count());
+  }
+
+  template <class F>
+  void run(bool parallel, F&& f) {
+    if (parallel) arena.execute(f);
+    else f();
+  }
+
+  int tile_size(int width, int height) const;
+  void prepare(const Scene& scene, const RenderSettings& settings, const Framebuffer& fb, FrameStats& stats);
+  void render(const Scene& scene, const RenderSettings& settings, Framebuffer& fb, FrameStats& stats);
+};
+
+int Renderer::Impl::tile_size(int width, int height) const {
+  if (config.tile_size > 0) return config.tile_size;
+  // Many more tiles than threads (for balance), but no smaller than needed: 64 at 1080p, 32 at
+  // console sizes.
+  const int want = 16 * thread_count();
+  int size = 64;
+  while (size > 16 && ((width + size - 1) / size) * ((height + size - 1) / size) < want) size /= 2;
+  return size;
+}
+
+int Renderer::tile_size_for(int width, int height) const { return impl_->tile_size(width, height); }
+
+void Renderer::Impl::prepare(const Scene& scene, const RenderSettings& settings, const Framebuffer& fb,
+                             FrameStats& stats) {
+  const Camera& cam = scene.camera;
+  const bool perspective = cam.projection_kind() == Projection::Perspective;
+  const Viewport vp{fb.width(), fb.height()};
+  const GuardBand guard = guard_band_for(fb.width(), fb.height());
+  const auto& planes = cam.frustum_planes();
+
+  lighting = DrawState{};
+  fill_lighting(scene.lights, lighting);
+  const bool point_lights = lighting.point_count > 0;
+  const ShadingMode mode = settings.shading;
+
+  instances.resize(scene.instances.size());
+  draws.clear();
+  for (std::size_t i = 0; i < scene.instances.size(); ++i) {
+    const ModelInstance& inst = scene.instances[i];
+    InstanceWork& w = instances[i];
+    w.instance = &inst;
+    w.visible = false;
+    if (!inst.model || inst.model->mesh.triangle_count() == 0) continue;
+    const Model& model = *inst.model;
+    const std::size_t tris = model.mesh.triangle_count();
+    if (sphere_outside(planes, inst.world_bounds())) {
+      stats.triangles_submitted += tris;
+      stats.culled_instance += tris;
+      continue;
+    }
+    w.visible = true;
+
+    // Varyings this instance needs, and one DrawState per material.
+    const std::size_t material_count = inst.material_override ? 1 : model.materials.size();
+    auto material = [&](std::size_t m) -> const Material& {
+      return inst.material_override ? *inst.material_override : model.materials[m];
+    };
+    bool any_texture = false;
+    for (std::size_t m = 0; m < material_count; ++m) any_texture |= material(m).texture != nullptr;
+    VaryingLayout L;
+    auto take = [&](int n) {
+      const int8_t at = L.count;
+      L.count = static_cast<int8_t>(L.count + n);
+      return at;
+    };
+    if (any_texture) L.uv = take(2);
+    if (mode == ShadingMode::Phong) L.normal = take(3);
+    if (mode == ShadingMode::Gouraud) L.light = take(3);
+    if (mode == ShadingMode::Phong && point_lights) L.world = take(3);
+    L.world_positions = mode == ShadingMode::Flat;
+
+    if (draws.size() + material_count > 65535) throw std::invalid_argument("too many draws in one frame");
+    w.draw_of_material.resize(material_count);
+    for (std::size_t m = 0; m < material_count; ++m) {
+      const Material& mat = material(m);
+      DrawState ds = lighting;
+      ds.mode = mode;
+      ds.perspective = perspective;
+      ds.bilinear = settings.bilinear;
+      ds.textured = mat.texture != nullptr && mat.texture->width > 0 && mat.texture->height > 0;
+      if (ds.textured) {
+        ds.texels = mat.texture->texels.data();
+        ds.tex_w = mat.texture->width;
+        ds.tex_h = mat.texture->height;
+        ds.tex_wf = static_cast<float>(ds.tex_w);
+        ds.tex_hf = static_cast<float>(ds.tex_h);
+      }
+      for (int c = 0; c < 3; ++c) ds.base[c] = mat.diffuse[c];
+      ds.base_packed = pack_rgba(to_byte(mat.diffuse.x), to_byte(mat.diffuse.y), to_byte(mat.diffuse.z));
+      ds.uv_plane = L.uv;
+      ds.normal_plane = L.normal;
+      ds.light_plane = mode == ShadingMode::Flat ? L.count : L.light;
+      ds.world_plane = L.world;
+      ds.plane_count = static_cast<int8_t>(L.count + (mode == ShadingMode::Flat ? 1 : 0));
+      w.draw_of_material[m] = static_cast<uint16_t>(draws.size());
+      draws.push_back(ds);
+    }
+
+    const glm::mat4 model_matrix = inst.transform.matrix();
+    w.vertex.xf.model = model_matrix;
+    w.vertex.xf.mvp = cam.view_projection() * model_matrix;
+    w.vertex.xf.normal = glm::inverseTranspose(glm::mat3(model_matrix));
+    w.vertex.layout = L;
+    w.vertex.viewport = vp;
+    w.vertex.guard = guard;
+    w.vertex.perspective = perspective;
+    w.vertex.lighting = &lighting;
+    w.vertex.point_lights = point_lights;
+    w.vertices.resize(model.mesh.vertex_count(), L);
+
+    PrimitiveStageParams& pp = w.primitive;
+    pp.mesh = &model.mesh;
+    pp.vertices = &w.vertices;
+    pp.layout = L;
+    pp.setup.viewport = vp;
+    pp.setup.cull = settings.cull;
+    pp.setup.perspective = perspective;
+    pp.setup.varying_count = L.count;
+    pp.guard = guard;
+    pp.draw_of_material = w.draw_of_material.data();
+    pp.material_count = static_cast<uint16_t>(material_count);
+    pp.flat_lighting = mode == ShadingMode::Flat ? &lighting : nullptr;
+    pp.point_lights = point_lights;
+    pp.wireframe = settings.primitives == PrimitiveMode::Wireframe;
+  }
+}
+
+void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, Framebuffer& fb, FrameStats& stats) {
+  prepare(scene, settings, fb, stats);
+  const int threads = thread_count();
+
+  std::size_t total_tris = 0, total_verts = 0;
+  for (const InstanceWork& w : instances) {
+    if (!w.visible) continue;
+    total_tris += w.instance->model->mesh.triangle_count();
+    total_verts += w.instance->model->mesh.vertex_count();
+  }
+  const std::size_t pixels = static_cast<std::size_t>(fb.width()) * fb.height();
+  const bool parallel = threads > 1 && (pixels >= kSmallFramePixels || total_tris >= kSmallFrameTriangles);
+
+  // Fixed chunks of triangles. Their size only affects balance, never the image.
+  const std::size_t chunk_tris = std::clamp<std::size_t>(total_tris / (static_cast<std::size_t>(threads) * 16), 1024, 16384);
+  chunks.clear();
+  for (std::size_t i = 0; i < instances.size(); ++i) {
+    if (!instances[i].visible) continue;
+    const std::size_t n = instances[i].instance->model->mesh.triangle_count();
+    for (std::size_t b = 0; b < n; b += chunk_tris) chunks.push_back({static_cast<int>(i), b, std::min(n, b + chunk_tris)});
+  }
+  if (bins.size() < chunks.size()) bins.resize(chunks.size());
+  chunk_stats.assign(chunks.size(), FrameStats{});
+  if (chunk_lines.size() < chunks.size()) chunk_lines.resize(chunks.size());
+
+  const TileGrid grid(fb.width(), fb.height(), tile_size(fb.width(), fb.height()));
+  const int tiles = grid.count();
+  for (InstanceWork& w : instances) w.primitive.grid = &grid;
+
+  run(parallel, [&] {
+    // 2: vertices
+    auto vertex_blocks = [&](auto&& body) {
+      for (InstanceWork& w : instances) {
+        if (!w.visible) continue;
+        const std::size_t n = w.instance->model->mesh.vertex_count();
+        if (parallel) {
+          tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kVertexBlock),
+                            [&](const tbb::blocked_range<std::size_t>& r) { body(w, r.begin(), r.end()); });
+        } else {
+          body(w, 0, n);
+        }
+      }
+    };
+    vertex_blocks([](InstanceWork& w, std::size_t b, std::size_t e) {
+      run_vertex_stage(w.instance->model->mesh, w.vertex, b, e, w.vertices);
+    });
+
+    // 3: primitives, each chunk into its own bins
+    auto do_chunk = [&](std::size_t c) {
+      const Chunk& ch = chunks[c];
+      bins[c].reset(tiles);
+      chunk_lines[c].clear();
+      PrimitiveOutput out{&bins[c], &chunk_lines[c], &chunk_stats[c]};
+      run_primitive_stage(instances[ch.instance].primitive, ch.begin, ch.end, out);
+      bins[c].finalize(tiles);
+    };
+    if (parallel) {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks.size(), 1),
+                        [&](const tbb::blocked_range<std::size_t>& r) {
+                          for (std::size_t c = r.begin(); c < r.end(); ++c) do_chunk(c);
+                        }, tbb::simple_partitioner());
+    } else {
+      for (std::size_t c = 0; c < chunks.size(); ++c) do_chunk(c);
+    }
+
+    // 4: tiles, heaviest first so a big tile is not left for last
+    tile_weight.assign(tiles, 0);
+    for (std::size_t c = 0; c < chunks.size(); ++c)
+      for (int t = 0; t < tiles; ++t) tile_weight[t] += bins[c].count(t);
+    tile_order.resize(tiles);
+    std::iota(tile_order.begin(), tile_order.end(), 0u);
+    std::stable_sort(tile_order.begin(), tile_order.end(), [&](uint32_t a, uint32_t b) { return tile_weight[a] > tile_weight[b]; });
+    tile_counters.assign(tiles, RasterCounters{});
+    const RasterTarget target{fb.color_row(0), fb.depth_row(0), fb.overdraw_row(0), fb.stride()};
+    auto do_tile = [&](int t) {
+      std::vector<BinRange>& ranges = tile_ranges.local();
+      ranges.clear();
+      for (std::size_t c = 0; c < chunks.size(); ++c) {
+        const BinRange r = bins[c].range(t);
+        if (r.count) ranges.push_back(r);
+      }
+      TileWork work{target, grid.rect(t), draws.data(), ranges.data(), static_cast<int>(ranges.size()), scene.clear_color, true};
+      raster(work, tile_counters[t]);
+    };
+    if (parallel) {
+      tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1),
+                        [&](const tbb::blocked_range<int>& r) {
+                          for (int i = r.begin(); i < r.end(); ++i) do_tile(static_cast<int>(tile_order[i]));
+                        }, tbb::simple_partitioner());
+    } else {
+      for (int i = 0; i < tiles; ++i) do_tile(static_cast<int>(tile_order[i]));
+    }
+  });
+
+  for (const FrameStats& s : chunk_stats) stats.add_geometry(s);
+  for (const RasterCounters& c : tile_counters) {
+    stats.pixels_covered += c.pixels_covered;
+    stats.pixels_shaded += c.pixels_shaded;
+  }
+
+  // 5: wireframe edges and points, serially in submission order (the same for every backend).
+  if (settings.primitives == PrimitiveMode::Wireframe) {
+    for (std::size_t c = 0; c < chunks.size(); ++c)
+      for (const LineSegment& l : chunk_lines[c]) stats.pixels_shaded += draw_line_fixed(fb, l.x0, l.y0, l.x1, l.y1, settings.line_color);
+  } else if (settings.primitives == PrimitiveMode::Points) {
+    for (const InstanceWork& w : instances) {
+      if (!w.visible) continue;
+      for (std::size_t v = 0; v < w.vertices.clip.size(); ++v) {
+        if ((w.vertices.outcode[v] & (kOutView | kVertexInvalid)) != 0) continue;
+        const ProjectedVertex& p = w.vertices.screen[v];
+        draw_point(fb, p.x >> kSubpixelBits, p.y >> kSubpixelBits, settings.line_color);
+      }
+    }
+  }
+}
+
+Renderer::Renderer(const RendererConfig& config) : impl_(std::make_unique<Impl>()) {
+  impl_->config = config;
+  set_backend(config.backend);
+  impl_->reset_arena();
+}
+
+Renderer::~Renderer() = default;
+
+void Renderer::render(const Scene& scene, const RenderSettings& settings, Framebuffer& fb, FrameStats* stats) {
+  FrameStats local;
+  impl_->render(scene, settings, fb, stats ? *stats = FrameStats{}, *stats : local);
+}
+
+void Renderer::set_backend(Backend b) {
+  if (!backend_supported(b)) {
+    throw std::invalid_argument(std::string("backend ") + backend_name(b) + " is not supported by this CPU");
+  }
+  impl_->config.backend = b;
+  impl_->raster = backend_raster_fn(b);
+}
+
+void Renderer::set_threads(int threads) {
+  if (threads < 0) throw std::invalid_argument("thread count must be >= 0");
+  impl_->config.threads = threads;
+  impl_->reset_arena();
+}
+
+void Renderer::set_tile_size(int tile_size) {
+  if (tile_size != 0) TileGrid(16, 16, tile_size);  // validates
+  impl_->config.tile_size = tile_size;
+}
+
+Backend Renderer::backend() const { return impl_->config.backend; }
+int Renderer::threads() const { return impl_->thread_count(); }
+
+}  // namespace tr

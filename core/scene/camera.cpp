@@ -1,0 +1,76 @@
+#include "scene/camera.h"
+
+#include <glm/gtc/matrix_transform.hpp>
+
+namespace tr {
+
+void Camera::look_at(const glm::vec3& eye, const glm::vec3& target, const glm::vec3& up) {
+  eye_ = eye;
+  target_ = target;
+  up_ = up;
+  dirty_ = true;
+}
+
+void Camera::set_perspective(float fov_y_deg, float aspect, float near, float far) {
+  kind_ = Projection::Perspective;
+  fov_y_deg_ = fov_y_deg;
+  aspect_ = aspect;
+  near_ = near;
+  far_ = far;
+  dirty_ = true;
+}
+
+void Camera::set_orthographic(float height, float aspect, float near, float far) {
+  kind_ = Projection::Orthographic;
+  ortho_height_ = height;
+  aspect_ = aspect;
+  near_ = near;
+  far_ = far;
+  dirty_ = true;
+}
+
+void Camera::set_projection(Projection p) {
+  if (p != kind_) dirty_ = true;
+  kind_ = p;
+}
+
+void Camera::set_aspect(float aspect) {
+  if (aspect != aspect_) dirty_ = true;
+  aspect_ = aspect;
+}
+
+const glm::mat4& Camera::view() const {
+  update();
+  return view_;
+}
+const glm::mat4& Camera::projection() const {
+  update();
+  return proj_;
+}
+const glm::mat4& Camera::view_projection() const {
+  update();
+  return view_proj_;
+}
+const std::array<glm::vec4, 6>& Camera::frustum_planes() const {
+  update();
+  return planes_;
+}
+
+void Camera::update() const {
+  if (!dirty_) return;
+  view_ = glm::lookAtRH(eye_, target_, up_);
+  if (kind_ == Projection::Perspective) {
+    proj_ = glm::perspectiveRH_NO(glm::radians(fov_y_deg_), aspect_, near_, far_);
+  } else {
+    float h = ortho_height_ * 0.5f, w = h * aspect_;
+    proj_ = glm::orthoRH_NO(-w, w, -h, h, near_, far_);
+  }
+  view_proj_ = proj_ * view_;
+  // Gribb-Hartmann: the planes of the clip volume pulled back to world space through view_proj.
+  const glm::mat4 m = glm::transpose(view_proj_);
+  planes_ = {m[3] + m[0], m[3] - m[0], m[3] + m[1], m[3] - m[1], m[3] + m[2], m[3] - m[2]};
+  for (auto& p : planes_) p /= glm::length(glm::vec3(p));
+  dirty_ = false;
+}
+
+}  // namespace tr

@@ -1,0 +1,98 @@
+#include "scene/canonical_scenes.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "scene/procedural.h"
+
+namespace tr {
+
+const std::vector<SceneSpec>& canonical_scenes() {
+  static const std::vector<SceneSpec> scenes = {
+      {"bunny-1080p", "stanford-bunny.obj", 1920, 1080, ShadingMode::Phong},
+      {"spot-1080p", "spot/spot.obj", 1920, 1080, ShadingMode::Phong},
+      {"spot-console", "spot/spot.obj", 240, 134, ShadingMode::Phong},
+      {"sphere-1m", "procedural:sphere", 1920, 1080, ShadingMode::Phong},
+      {"quads-64", "procedural:quads64", 1920, 1080, ShadingMode::Unlit},
+  };
+  return scenes;
+}
+
+const SceneSpec* find_scene(std::string_view name) {
+  for (const SceneSpec& s : canonical_scenes()) {
+    if (s.name == name) return &s;
+  }
+  return nullptr;
+}
+
+std::string canonical_scene_list() {
+  std::string out;
+  for (const SceneSpec& s : canonical_scenes()) out += (out.empty() ? "" : ", ") + s.name;
+  return out;
+}
+
+Camera canonical_camera(int width, int height, Projection projection) {
+  constexpr float kDistance = 2.5f, kFovY = 60.0f, kNear = 0.1f, kFar = 100.0f;
+  Camera cam;
+  cam.look_at({0.0f, 0.0f, kDistance}, {0.0f, 0.0f, 0.0f}, {0.0f, 1.0f, 0.0f});
+  const float aspect = static_cast<float>(width) / static_cast<float>(height);
+  // The orthographic view covers what the perspective one shows in the plane through the origin.
+  cam.set_orthographic(2.0f * kDistance * std::tan(glm::radians(kFovY * 0.5f)), aspect, kNear, kFar);
+  cam.set_perspective(kFovY, aspect, kNear, kFar);
+  cam.set_projection(projection);
+  return cam;
+}
+
+SceneBuilder::SceneBuilder(std::string asset_dir) : asset_dir_(std::move(asset_dir)) {}
+
+const Model& SceneBuilder::model(const std::string& key) {
+  auto it = models_.find(key);
+  if (it != models_.end()) return *it->second;
+  auto m = std::make_unique<Model>();
+  if (key == "procedural:sphere") {
+    *m = make_uv_sphere();
+  } else if (key == "procedural:quads64") {
+    *m = make_quads64();
+  } else {
+    const bool absolute = !key.empty() && key[0] == '/';
+    const std::string path = absolute || key.rfind("./", 0) == 0 ? key : asset_dir_ + "/" + key;
+    LoadWarnings w;
+    *m = load_obj(path, &w);
+    for (std::string& line : w.messages) warnings_.push_back(std::move(line));
+  }
+  if (key != "procedural:quads64") normalize_placement(*m);
+  return *models_.emplace(key, std::move(m)).first->second;
+}
+
+Scene SceneBuilder::orbit_scene(const Model& m, int frame, int width, int height, Projection projection) {
+  Scene scene;
+  scene.camera = canonical_camera(width, height, projection);
+  scene.lights = canonical_lights();
+  ModelInstance inst;
+  inst.model = &m;
+  inst.transform.rotation_deg = {0.0f, static_cast<float>(frame), 0.0f};
+  scene.instances.push_back(inst);
+  return scene;
+}
+
+Scene SceneBuilder::build(const SceneSpec& spec, int frame, Projection projection) {
+  const Model& m = model(spec.mesh);
+  if (spec.mesh == "procedural:quads64") {
+    // SCENES.md: no placement or rotation; the camera at the origin looking down -Z.
+    Scene scene;
+    scene.camera = canonical_camera(spec.width, spec.height, projection);
+    scene.camera.look_at({0.0f, 0.0f, 0.0f}, {0.0f, 0.0f, -1.0f}, {0.0f, 1.0f, 0.0f});
+    scene.lights = canonical_lights();
+    ModelInstance inst;
+    inst.model = &m;
+    scene.instances.push_back(inst);
+    return scene;
+  }
+  return orbit_scene(m, frame, spec.width, spec.height, projection);
+}
+
+Scene SceneBuilder::build_model(const std::string& path, int frame, int width, int height, Projection projection) {
+  return orbit_scene(model(path), frame, width, height, projection);
+}
+
+}  // namespace tr

@@ -1,0 +1,53 @@
+#pragma once
+// The canonical scenes of SCENES.md, built frame by frame. Models are loaded once and kept.
+#include <map>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "pipeline/draw_state.h"
+#include "scene/obj_loader.h"
+#include "scene/scene.h"
+
+namespace tr {
+
+struct SceneSpec {
+  std::string name;
+  std::string mesh;  // asset path relative to the asset directory, or "procedural:sphere" / "procedural:quads64"
+  int width, height;
+  ShadingMode shading;  // the scene's defined shading (Phong diffuse, or the quads' texel colour)
+};
+
+const std::vector<SceneSpec>& canonical_scenes();
+const SceneSpec* find_scene(std::string_view name);  // null when unknown
+std::string canonical_scene_list();                  // "bunny-1080p, spot-1080p, ..."
+
+class SceneBuilder {
+ public:
+  explicit SceneBuilder(std::string asset_dir = TILERAST_ASSET_DIR);
+
+  // Frame k of a canonical scene: the model rotated k degrees about +Y, SCENES.md's camera and light.
+  Scene build(const SceneSpec& spec, int frame, Projection projection = Projection::Perspective);
+  // Any OBJ with the same placement, camera and light conventions.
+  Scene build_model(const std::string& path, int frame, int width, int height,
+                    Projection projection = Projection::Perspective);
+
+  // Loads (once) a model by asset-relative name or path; normalized placement applied.
+  const Model& model(const std::string& key);
+  const std::vector<std::string>& warnings() const { return warnings_; }
+  const std::string& asset_dir() const { return asset_dir_; }
+
+ private:
+  Scene orbit_scene(const Model& m, int frame, int width, int height, Projection projection);
+
+  std::string asset_dir_;
+  std::map<std::string, std::unique_ptr<Model>> models_;
+  std::vector<std::string> warnings_;
+};
+
+// SCENES.md's camera for a width x height frame: at (0, 0, 2.5) looking at the origin, 60 degrees
+// vertical FOV, near 0.1, far 100; the orthographic variant spans the same height at the origin.
+Camera canonical_camera(int width, int height, Projection projection);
+
+}  // namespace tr

@@ -1,0 +1,60 @@
+#pragma once
+// Model (loaded once, shared) and ModelInstance (where one copy of it stands in the world).
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "scene/mesh.h"
+#include "scene/texture.h"
+
+namespace tr {
+
+struct Material {
+  std::string name = "default";
+  glm::vec3 diffuse{204.0f / 255.0f, 178.0f / 255.0f, 153.0f / 255.0f};  // Kd; SCENES.md's base colour
+  std::shared_ptr<const Texture> texture;  // map_Kd, or null
+};
+
+struct BoundingSphere {
+  glm::vec3 center{0.0f};
+  float radius = 0.0f;
+};
+
+struct Model {
+  std::string source;  // file or generator name, for messages
+  Mesh mesh;
+  std::vector<Material> materials;  // at least one
+  glm::vec3 bbox_min{0.0f}, bbox_max{0.0f};
+  BoundingSphere bounds;  // model space, contains every vertex
+
+  // Recomputes bbox and bounds from the mesh.
+  void update_bounds();
+};
+
+// SCENES.md's placement: the bbox centre moves to the origin, then a uniform scale makes the
+// largest distance from the origin to any vertex 1.0. Applied to the mesh itself.
+void normalize_placement(Model& model);
+
+// T * R * S with R = Rz * Ry * Rx (Euler angles in degrees at the API).
+struct Transform {
+  glm::vec3 translation{0.0f};
+  glm::vec3 rotation_deg{0.0f};
+  glm::vec3 scale{1.0f};
+
+  glm::mat4 matrix() const;
+};
+
+struct ModelInstance {
+  const Model* model = nullptr;
+  Transform transform;
+  std::optional<Material> material_override;  // replaces every material of the model
+
+  // The model's bounding sphere carried to world space (centre transformed, radius scaled by the
+  // largest axis scale), so it still contains every transformed vertex.
+  BoundingSphere world_bounds() const;
+};
+
+}  // namespace tr

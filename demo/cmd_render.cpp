@@ -1,0 +1,157 @@
+// `tilerast render`: one canonical scene (or any OBJ) to PNG, or N frames timed.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+#include "options.h"
+#include "present/png_writer.h"
+#include "renderer.h"
+#include "scene/canonical_scenes.h"
+
+namespace tr::cli {
+namespace {
+
+struct RenderOptions {
+  std::string scene, model, size, out, view = "color";
+  int frame = 0, frames = 0;
+  CommonOptions common;
+};
+
+// Depth as grey: the closest drawn pixel white, the farthest drawn one dark, nothing drawn black.
+std::vector<uint32_t> depth_image(const Framebuffer& fb) {
+  float lo = std::numeric_limits<float>::infinity(), hi = 0.0f;
+  for (int y = 0; y < fb.height(); ++y)
+    for (int x = 0; x < fb.width(); ++x) {
+      const float d = fb.depth(x, y);
+      if (d > 0.0f) lo = std::min(lo, d), hi = std::max(hi, d);
+    }
+  std::vector<uint32_t> img(static_cast<std::size_t>(fb.width()) * fb.height());
+  for (int y = 0; y < fb.height(); ++y)
+    for (int x = 0; x < fb.width(); ++x) {
+      const float d = fb.depth(x, y);
+      uint32_t g = 0;
+      if (d > 0.0f) g = static_cast<uint32_t>(std::lround(40.0f + 215.0f * (hi > lo ? (d - lo) / (hi - lo) : 1.0f)));
+      img[static_cast<std::size_t>(y) * fb.width() + x] = pack_rgba(g, g, g);
+    }
+  return img;
+}
+
+// Overdraw as a heat map (0 black, 1 blue, 2 green, 3 yellow, 4 orange, 5+ red) and a summary.
+std::vector<uint32_t> overdraw_image(const Framebuffer& fb, std::string& summary) {
+  static const uint32_t heat[] = {pack_rgba(0, 0, 0), pack_rgba(30, 60, 200), pack_rgba(40, 180, 60),
+                                  pack_rgba(230, 220, 40), pack_rgba(240, 140, 30), pack_rgba(220, 30, 30)};
+  std::map<uint32_t, uint64_t> histogram;
+  uint64_t sum = 0, covered = 0;
+  uint32_t max_count = 0;
+  std::vector<uint32_t> img(static_cast<std::size_t>(fb.width()) * fb.height());
+  for (int y = 0; y < fb.height(); ++y)
+    for (int x = 0; x < fb.width(); ++x) {
+      const uint32_t n = fb.overdraw(x, y);
+      ++histogram[std::min<uint32_t>(n, 5)];
+      sum += n;
+      covered += n > 0;
+      max_count = std::max(max_count, n);
+      img[static_cast<std::size_t>(y) * fb.width() + x] = heat[std::min<uint32_t>(n, 5)];
+    }
+  char line[256];
+  std::snprintf(line, sizeof line, "overdraw: %llu fragments on %llu covered pixels (%.2f per covered pixel), max %u;",
+                static_cast<unsigned long long>(sum), static_cast<unsigned long long>(covered),
+                covered ? double(sum) / double(covered) : 0.0, max_count);
+  summary = line;
+  for (const auto& [n, count] : histogram) {
+    std::snprintf(line, sizeof line, " %s%u: %llu", n == 5 ? ">=" : "", n, static_cast<unsigned long long>(count));
+    summary += line;
+  }
+  return img;
+}
+
+int run_render(RenderOptions& o) {
+  if (o.scene.empty() == o.model.empty()) throw CLI::ValidationError("render", "give exactly one of --scene or --model");
+  if (o.view != "color" && o.view != "depth" && o.view != "overdraw") throw CLI::ValidationError("--view", "must be color, depth or overdraw");
+  SceneBuilder builder;
+  const SceneSpec* spec = nullptr;
+  int width = 1920, height = 1080;
+  if (!o.scene.empty()) {
+    spec = find_scene(o.scene);
+    if (!spec) throw std::invalid_argument("unknown scene '" + o.scene + "' (known: " + canonical_scene_list() + ")");
+    width = spec->width;
+    height = spec->height;
+  }
+  if (!o.size.empty()) parse_size(o.size, width, height);
+  RenderSettings settings = o.common.settings(spec ? spec->shading : ShadingMode::Phong);
+  Renderer renderer(o.common.renderer_config());
+  Framebuffer fb(width, height);
+  fb.enable_overdraw(o.view == "overdraw");
+  const Projection projection = o.common.projection_kind();
+
+  auto build = [&](int k) {
+    if (spec) {
+      SceneSpec sized = *spec;
+      sized.width = width;
+      sized.height = height;
+      return builder.build(sized, k, projection);
+    }
+    return builder.build_model(o.model, k, width, height, projection);
+  };
+  for (const std::string& w : builder.warnings()) std::fprintf(stderr, "tilerast: warning: %s\n", w.c_str());
+
+  FrameStats stats;
+  if (o.frames > 0) {
+    std::vector<double> ms;
+    for (int k = 0; k < o.frames; ++k) {
+      const Scene scene = build(k);
+      const auto t0 = std::chrono::steady_clock::now();
+      renderer.render(scene, settings, fb, &stats);
+      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+    std::vector<double> sorted = ms;
+    std::sort(sorted.begin(), sorted.end());
+    const double median = sorted.size() % 2 ? sorted[sorted.size() / 2]
+                                            : 0.5 * (sorted[sorted.size() / 2 - 1] + sorted[sorted.size() / 2]);
+    std::printf("%s %dx%d %s, %d threads, tile %d: %d frames, median %.3f ms, min %.3f ms, max %.3f ms\n",
+                spec ? spec->name.c_str() : o.model.c_str(), width, height, backend_name(renderer.backend()),
+                renderer.threads(), renderer.tile_size_for(width, height), o.frames, median, sorted.front(), sorted.back());
+  } else {
+    const Scene scene = build(o.frame);
+    for (const std::string& w : builder.warnings()) std::fprintf(stderr, "tilerast: warning: %s\n", w.c_str());
+    renderer.render(scene, settings, fb, &stats);
+  }
+  if (o.common.verbose) print_stats(stats);
+
+  if (o.frames > 0 && o.out.empty()) return 0;
+  if (o.out.empty()) o.out = (spec ? spec->name : std::string("model")) + "-frame" + std::to_string(o.frame) + ".png";
+  if (o.view == "color") {
+    write_png(o.out, fb.view());
+  } else {
+    std::string summary;
+    const std::vector<uint32_t> img = o.view == "depth" ? depth_image(fb) : overdraw_image(fb, summary);
+    write_png(o.out, ImageView{img.data(), width, height, width});
+    if (!summary.empty()) std::printf("%s\n", summary.c_str());
+  }
+  std::printf("wrote %s (%dx%d, %s, %s)\n", o.out.c_str(), width, height, o.view.c_str(), backend_name(renderer.backend()));
+  return 0;
+}
+
+}  // namespace
+
+Command add_render_command(CLI::App& app) {
+  auto o = std::make_shared<RenderOptions>();
+  CLI::App* cmd = app.add_subcommand("render", "Render a canonical scene (SCENES.md) or an OBJ model to PNG");
+  cmd->add_option("--scene", o->scene, "Canonical scene: " + canonical_scene_list());
+  cmd->add_option("--model", o->model, "An OBJ file, placed, lit and seen as the canonical scenes are");
+  cmd->add_option("--frame", o->frame, "Frame k: the model turned k degrees about +Y")->check(CLI::Range(0, 1000000));
+  cmd->add_option("--frames", o->frames, "Render frames 0..N-1 and print median/min/max ms per frame")->check(CLI::Range(1, 1000000));
+  cmd->add_option("--size", o->size, "Frame size WxH (default: the scene's)");
+  cmd->add_option("--view", o->view, "What to write: color, depth or overdraw");
+  cmd->add_option("--out", o->out, "PNG file to write");
+  o->common.add_to(*cmd);
+  return [o] { return run_render(*o); };
+}
+
+}  // namespace tr::cli

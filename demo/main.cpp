@@ -1,0 +1,38 @@
+// tilerast: render (to PNG), demo (in the terminal), info (CPU and backend).
+#include <cstdio>
+#include <exception>
+
+#include "commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"tilerast: a tiled SIMD CPU rasterizer for OBJ models, to PNG or the terminal"};
+  app.require_subcommand(1);
+  std::vector<std::pair<CLI::App*, tr::cli::Command>> commands;
+  auto add = [&](tr::cli::Command (*f)(CLI::App&)) {
+    const std::size_t before = app.get_subcommands({}).size();
+    tr::cli::Command c = f(app);
+    commands.emplace_back(app.get_subcommands({}).at(before), std::move(c));
+  };
+  add(tr::cli::add_render_command);
+  add(tr::cli::add_demo_command);
+  add(tr::cli::add_info_command);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "tilerast: error: %s\n", e.what());
+    return 2;
+  }
+  try {
+    for (auto& [sub, run] : commands) {
+      if (sub->parsed()) return run();
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "tilerast: error: %s\n", e.what());
+    return 1;
+  }
+  return 1;
+}

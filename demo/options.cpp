@@ -1,0 +1,85 @@
+#include "options.h"
+
+#include <cstdio>
+#include <stdexcept>
+
+#include "pipeline/framebuffer.h"
+
+namespace tr::cli {
+
+void CommonOptions::add_to(CLI::App& cmd) {
+  cmd.add_option("--shading", shading, "unlit, flat, gouraud or phong (default: the scene's)")
+      ->check(CLI::IsMember({"unlit", "flat", "gouraud", "phong"}));
+  cmd.add_option("--projection", projection, "perspective or ortho")->check(CLI::IsMember({"perspective", "ortho"}));
+  cmd.add_option("--primitives", primitives, "triangles, wireframe or points")
+      ->check(CLI::IsMember({"triangles", "wireframe", "points"}));
+  cmd.add_option("--cull", cull, "back, front or none")->check(CLI::IsMember({"back", "front", "none"}));
+  cmd.add_flag("--bilinear", bilinear, "Bilinear texture filtering (nearest by default)");
+  cmd.add_option("--backend", backend, "scalar, sse41, avx2, avx512 or auto (the best this CPU has)")
+      ->check(CLI::IsMember({"auto", "scalar", "sse41", "avx2", "avx512"}));
+  cmd.add_option("--threads", threads, "Worker threads (0 = every core)")->check(CLI::Range(0, 256));
+  cmd.add_option("--tile-size", tile_size, "Tile side in pixels: 16, 32, 64 or 128 (0 = automatic)")
+      ->check(CLI::IsMember({0, 16, 32, 64, 128}));
+  cmd.add_flag("-v,--verbose", verbose, "Print the frame statistics");
+}
+
+RenderSettings CommonOptions::settings(ShadingMode scene_default) const {
+  RenderSettings s;
+  s.shading = scene_default;
+  if (shading == "unlit") s.shading = ShadingMode::Unlit;
+  if (shading == "flat") s.shading = ShadingMode::Flat;
+  if (shading == "gouraud") s.shading = ShadingMode::Gouraud;
+  if (shading == "phong") s.shading = ShadingMode::Phong;
+  s.primitives = primitives == "wireframe" ? PrimitiveMode::Wireframe
+                 : primitives == "points"  ? PrimitiveMode::Points
+                                           : PrimitiveMode::Triangles;
+  s.cull = cull == "none" ? CullMode::None : cull == "front" ? CullMode::Front : CullMode::Back;
+  s.bilinear = bilinear;
+  return s;
+}
+
+RendererConfig CommonOptions::renderer_config() const {
+  RendererConfig c;
+  if (backend == "auto") {
+    c.backend = best_backend();
+  } else {
+    const auto b = parse_backend(backend);
+    if (!b) throw std::invalid_argument("unknown backend '" + backend + "'");
+    if (!backend_supported(*b)) throw std::invalid_argument("backend " + backend + " is not supported by this CPU (it has: " + cpu_isa_summary() + ")");
+    c.backend = *b;
+  }
+  c.threads = threads;
+  c.tile_size = tile_size;
+  return c;
+}
+
+Projection CommonOptions::projection_kind() const {
+  return projection == "ortho" ? Projection::Orthographic : Projection::Perspective;
+}
+
+void parse_size(const std::string& text, int& width, int& height) {
+  int w = 0, h = 0;
+  char x = 0, extra = 0;
+  if (std::sscanf(text.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X')) {
+    throw CLI::ValidationError("--size", "expected WxH, e.g. 1920x1080, got '" + text + "'");
+  }
+  if (w < 1 || h < 1 || w > kMaxFrameSide || h > kMaxFrameSide) {
+    throw CLI::ValidationError("--size", text + " is outside 1x1 .. " + std::to_string(kMaxFrameSide) + "x" + std::to_string(kMaxFrameSide));
+  }
+  width = w;
+  height = h;
+}
+
+void print_stats(const FrameStats& s) {
+  std::printf(
+      "triangles: %llu submitted, %llu culled (instance), %llu back-facing, %llu outside, %llu clipped, "
+      "%llu invalid, %llu degenerate, %llu empty, %llu drawn\n"
+      "setup: %llu screen triangles, %llu bin entries (%llu whole tiles); pixels: %llu covered, %llu shaded\n",
+      (unsigned long long)s.triangles_submitted, (unsigned long long)s.culled_instance, (unsigned long long)s.culled_backface,
+      (unsigned long long)s.culled_outside, (unsigned long long)s.clipped, (unsigned long long)s.dropped_invalid,
+      (unsigned long long)s.dropped_degenerate, (unsigned long long)s.dropped_empty, (unsigned long long)s.drawn,
+      (unsigned long long)s.screen_triangles, (unsigned long long)s.bin_entries, (unsigned long long)s.full_tile_entries,
+      (unsigned long long)s.pixels_covered, (unsigned long long)s.pixels_shaded);
+}
+
+}  // namespace tr::cli

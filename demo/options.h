@@ -1,0 +1,26 @@
+#pragma once
+// Options shared by `render` and `demo`: shading, projection, backend, threads, tiles.
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "pipeline/frame_stats.h"
+#include "renderer.h"
+#include "scene/camera.h"
+
+namespace tr::cli {
+
+struct CommonOptions {
+  std::string shading, projection = "perspective", backend = "auto", primitives = "triangles", cull = "back";
+  int threads = 0, tile_size = 0;
+  bool bilinear = false, verbose = false;
+
+  void add_to(CLI::App& cmd);
+  RenderSettings settings(ShadingMode scene_default) const;
+  RendererConfig renderer_config() const;  // throws std::invalid_argument for a backend the CPU lacks
+  Projection projection_kind() const;
+};
+
+void print_stats(const FrameStats& s);
+
+}  // namespace tr::cli
