@@ -1,0 +1,418 @@
+#include "present/terminal.h"
+
+#include <poll.h>
+#include <signal.h>
+#include <sys/ioctl.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <stdexcept>
+
+namespace tr {
+
+// ---------------------------------------------------------------------------------------------
+// Environment
+
+TerminalEnv terminal_env_from(const char* colorterm, const char* term, const char* no_color) {
+  TerminalEnv env;
+  if (colorterm) {
+    const std::string_view c(colorterm);
+    env.truecolor = c == "truecolor" || c == "24bit";
+  }
+  env.no_color = no_color && no_color[0] != '\0';
+  env.dumb = !term || term[0] == '\0' || std::string_view(term) == "dumb";
+  return env;
+}
+
+TerminalEnv detect_terminal_env() {
+  return terminal_env_from(std::getenv("COLORTERM"), std::getenv("TERM"), std::getenv("NO_COLOR"));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Input
+
+namespace {
+
+constexpr char kEsc = '\x1b';
+
+bool parse_mouse_params(const char* p, const char* end, int v[3]) {
+  int k = 0;
+  v[0] = v[1] = v[2] = 0;
+  for (; p < end; ++p) {
+    if (*p == ';') {
+      if (++k > 2) return false;
+    } else if (*p >= '0' && *p <= '9') {
+      if (v[k] < 100000) v[k] = v[k] * 10 + (*p - '0');
+    } else {
+      return false;
+    }
+  }
+  return k == 2;
+}
+
+}  // namespace
+
+std::size_t InputDecoder::decode_one(const char* d, std::size_t n, bool end_of_read, InputEvent* out, int& count,
+                                     int max) {
+  auto emit = [&](const InputEvent& e) {
+    if (count < max) out[count++] = e;
+  };
+  const unsigned char b = static_cast<unsigned char>(d[0]);
+  if (b != static_cast<unsigned char>(kEsc)) {
+    if (b >= 0x20 && b < 0x7f) {
+      emit({Key::Char, char(b)});
+    } else if (b >= 1 && b <= 26) {
+      emit({Key::Ctrl, char('a' + b - 1)});
+    }  // DEL and non-ASCII bytes mean nothing to the viewer
+    return 1;
+  }
+  if (n == 1) {
+    if (!end_of_read) return 0;
+    emit({Key::Escape});
+    return 1;
+  }
+  if (d[1] == 'O') {  // SS3: arrows when the application cursor mode (DECCKM) is on
+    if (n < 3) return 0;
+    switch (d[2]) {
+      case 'A': emit({Key::Up}); break;
+      case 'B': emit({Key::Down}); break;
+      case 'C': emit({Key::Right}); break;
+      case 'D': emit({Key::Left}); break;
+      default: break;
+    }
+    return 3;
+  }
+  if (d[1] != '[') {  // ESC then something else (Alt+key, or two ESC presses): the ESC is a key
+    emit({Key::Escape});
+    return 1;
+  }
+  std::size_t i = 2;
+  while (i < n && static_cast<unsigned char>(d[i]) >= 0x20 && static_cast<unsigned char>(d[i]) < 0x40) ++i;
+  if (i == n) return n - 2 > 48 ? n : 0;  // incomplete (or garbage too long to be a sequence)
+  const char final = d[i];
+  if (final < 0x40 || final > 0x7e) return i;  // broken sequence: drop it, decode what follows
+  switch (final) {
+    case 'A': emit({Key::Up}); break;
+    case 'B': emit({Key::Down}); break;
+    case 'C': emit({Key::Right}); break;
+    case 'D': emit({Key::Left}); break;
+    case 'M':
+    case 'm': {
+      int v[3];
+      if (d[2] != '<' || !parse_mouse_params(d + 3, d + i, v)) break;
+      const int buttons = v[0], col = v[1], row = v[2];
+      if (buttons & 64) {
+        if ((buttons & 3) == 0) emit({Key::WheelUp});
+        if ((buttons & 3) == 1) emit({Key::WheelDown});
+      } else if (final == 'm') {
+        dragging_ = false;
+      } else if (buttons & 32) {
+        if ((buttons & 3) == 3) break;  // motion with no button (mode 1003 only)
+        if (dragging_) {
+          InputEvent e{Key::Drag};
+          e.button = buttons & 3;
+          e.dx = col - drag_col_;
+          e.dy = row - drag_row_;
+          if (e.dx || e.dy) emit(e);
+        }
+        dragging_ = true;
+        drag_col_ = col;
+        drag_row_ = row;
+      } else {
+        dragging_ = true;
+        drag_col_ = col;
+        drag_row_ = row;
+      }
+      break;
+    }
+    default: break;  // other keys (Home, F-keys...) and replies are skipped
+  }
+  return i + 1;
+}
+
+int InputDecoder::decode(const char* data, std::size_t n, InputEvent* out, int max) {
+  int count = 0;
+  std::size_t pos = 0;
+  // Finish a sequence cut off by the previous read, one byte at a time.
+  while (carry_len_ > 0 && pos < n) {
+    carry_[carry_len_++] = data[pos++];
+    const std::size_t used = decode_one(carry_, carry_len_, pos == n, out, count, max);
+    if (used == carry_len_) {
+      carry_len_ = 0;
+    } else if (used > 0) {  // a broken sequence: decode the rest of the carried bytes normally
+      const std::size_t rest = carry_len_ - used;
+      std::memmove(carry_, carry_ + used, rest);
+      carry_len_ = rest;
+      if (carry_[0] != kEsc) {
+        std::size_t k = 0;
+        while (k < carry_len_) k += decode_one(carry_ + k, carry_len_ - k, true, out, count, max);
+        carry_len_ = 0;
+      }
+    } else if (carry_len_ == sizeof(carry_)) {
+      carry_len_ = 0;
+    }
+  }
+  while (pos < n) {
+    const std::size_t used = decode_one(data + pos, n - pos, true, out, count, max);
+    if (used == 0) {
+      const std::size_t rest = n - pos;
+      if (rest < sizeof(carry_)) {
+        std::memcpy(carry_, data + pos, rest);
+        carry_len_ = rest;
+      }
+      break;
+    }
+    pos += used;
+  }
+  return count;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Terminal ownership and signals
+
+namespace {
+
+// Everything the signal handlers touch: written before the handlers are installed, read-only
+// afterwards except for the flags.
+struct SignalState {
+  int in_fd = 0, out_fd = 1;
+  bool have_termios = false;
+  termios saved{}, raw{};
+  char enter[128];
+  std::size_t enter_len = 0;
+  char restore[160];
+  std::size_t restore_len = 0;
+  bool graceful_quit = false;
+  volatile sig_atomic_t active = 0;
+  volatile sig_atomic_t resized = 0;
+  volatile sig_atomic_t repaint = 0;
+  volatile sig_atomic_t quit = 0;
+};
+SignalState g_state;
+bool g_atexit_registered = false;
+
+constexpr int kDeathSignals[] = {SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT};
+constexpr int kHandledSignals[] = {SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGSEGV, SIGBUS, SIGFPE, SIGILL,
+                                   SIGABRT, SIGTSTP, SIGCONT, SIGWINCH, SIGPIPE};
+constexpr int kNumHandled = sizeof(kHandledSignals) / sizeof(kHandledSignals[0]);
+struct sigaction g_previous[kNumHandled];
+
+// Room to run a handler after a stack overflow.
+alignas(16) char g_alt_stack[64 * 1024];
+stack_t g_previous_alt_stack;
+bool g_have_alt_stack = false;
+
+void write_all(int fd, const char* p, std::size_t n) {
+  while (n > 0) {
+    const ssize_t w = ::write(fd, p, n);
+    if (w > 0) {
+      p += w;
+      n -= std::size_t(w);
+    } else if (!(w < 0 && errno == EINTR)) {
+      return;  // nothing more can be done from here (EAGAIN on a non-blocking fd included)
+    }
+  }
+}
+
+void restore_now() {
+  write_all(g_state.out_fd, g_state.restore, g_state.restore_len);
+  if (g_state.have_termios) ::tcsetattr(g_state.in_fd, TCSAFLUSH, &g_state.saved);
+}
+
+void enter_now() {
+  if (g_state.have_termios) ::tcsetattr(g_state.in_fd, TCSAFLUSH, &g_state.raw);
+  write_all(g_state.out_fd, g_state.enter, g_state.enter_len);
+}
+
+void on_death_signal(int sig) {
+  const int saved_errno = errno;
+  if (g_state.graceful_quit && (sig == SIGINT || sig == SIGTERM || sig == SIGHUP)) {
+    g_state.quit = 1;
+    errno = saved_errno;
+    return;
+  }
+  if (g_state.active) {
+    g_state.active = 0;
+    restore_now();
+  }
+  // SA_RESETHAND made the action the default again; the signal is blocked while this handler
+  // runs, so it is delivered (and kills) as soon as the handler returns. A hardware fault
+  // instead faults again on return, now with the default action.
+  ::raise(sig);
+  errno = saved_errno;
+}
+
+void on_stop_signal(int) {
+  const int saved_errno = errno;
+  if (g_state.active) restore_now();
+  ::raise(SIGSTOP);  // SIGSTOP cannot be ignored, even in an orphaned process group
+  errno = saved_errno;
+}
+
+void on_continue(int) {
+  const int saved_errno = errno;
+  if (g_state.active) {
+    enter_now();
+    g_state.repaint = 1;
+  }
+  errno = saved_errno;
+}
+
+void on_resize(int) { g_state.resized = 1; }
+
+void restore_at_exit() {
+  if (g_state.active) {
+    g_state.active = 0;
+    restore_now();
+  }
+}
+
+void install_handlers() {
+  for (int i = 0; i < kNumHandled; ++i) {
+    const int sig = kHandledSignals[i];
+    struct sigaction sa {};
+    sigemptyset(&sa.sa_mask);
+    bool death = false;
+    for (int d : kDeathSignals) death |= d == sig;
+    if (death) {
+      sa.sa_handler = on_death_signal;
+      sa.sa_flags = SA_RESETHAND | SA_ONSTACK;
+      // A second fatal signal while restoring would interrupt the restore string.
+      for (int d : kDeathSignals) sigaddset(&sa.sa_mask, d);
+      if (g_state.graceful_quit && (sig == SIGINT || sig == SIGTERM || sig == SIGHUP)) sa.sa_flags = SA_RESTART;
+    } else if (sig == SIGTSTP) {
+      sa.sa_handler = on_stop_signal;
+      sa.sa_flags = SA_RESTART;
+    } else if (sig == SIGCONT) {
+      sa.sa_handler = on_continue;
+      sa.sa_flags = SA_RESTART;
+    } else if (sig == SIGWINCH) {
+      sa.sa_handler = on_resize;
+      sa.sa_flags = SA_RESTART;
+    } else {  // SIGPIPE
+      sa.sa_handler = SIG_IGN;
+    }
+    ::sigaction(sig, &sa, &g_previous[i]);
+  }
+}
+
+void uninstall_handlers() {
+  for (int i = 0; i < kNumHandled; ++i) ::sigaction(kHandledSignals[i], &g_previous[i], nullptr);
+}
+
+void copy_into(char* dst, std::size_t cap, std::size_t& len, const std::string& s) {
+  if (s.size() > cap) throw std::logic_error("terminal escape string too long");
+  std::memcpy(dst, s.data(), s.size());
+  len = s.size();
+}
+
+}  // namespace
+
+bool Terminal::is_terminal(int fd) { return ::isatty(fd) == 1; }
+
+std::optional<TerminalSize> Terminal::size_of(int fd) {
+  winsize ws{};
+  if (::ioctl(fd, TIOCGWINSZ, &ws) != 0 || ws.ws_col == 0 || ws.ws_row == 0) return std::nullopt;
+  return TerminalSize{ws.ws_col, ws.ws_row};
+}
+
+std::optional<TerminalSize> Terminal::size() const {
+  if (auto s = size_of(options_.out_fd)) return s;
+  return size_of(options_.in_fd);
+}
+
+Terminal::Terminal(const Options& options) : options_(options) {
+  if (g_state.active) throw std::runtime_error("terminal: another Terminal is already active");
+  enter_ = "\x1b[?1049h\x1b[?25l";
+  // CAN first: it aborts an escape sequence a signal may have cut in half.
+  restore_ = "\x18\x1b[0m\x1b[?2026l";
+  if (options.mouse) {
+    enter_ += "\x1b[?1002h\x1b[?1006h";
+    restore_ += "\x1b[?1006l\x1b[?1002l";
+  }
+  restore_ += "\x1b[?25h\x1b[?1049l";
+
+  g_state.in_fd = options.in_fd;
+  g_state.out_fd = options.out_fd;
+  g_state.graceful_quit = options.graceful_quit;
+  g_state.resized = 0;
+  g_state.repaint = 0;
+  g_state.quit = 0;
+  copy_into(g_state.enter, sizeof(g_state.enter), g_state.enter_len, enter_);
+  copy_into(g_state.restore, sizeof(g_state.restore), g_state.restore_len, restore_);
+  g_state.have_termios = ::isatty(options.in_fd) && ::tcgetattr(options.in_fd, &g_state.saved) == 0;
+  if (g_state.have_termios) {
+    termios raw = g_state.saved;
+    // cfmakeraw, except ISIG: Ctrl-C and Ctrl-Z keep raising signals, whose handlers restore.
+    raw.c_iflag &= ~tcflag_t(IGNBRK | BRKINT | PARMRK | ISTRIP | INLCR | IGNCR | ICRNL | IXON);
+    raw.c_oflag &= ~tcflag_t(OPOST);
+    raw.c_lflag &= ~tcflag_t(ECHO | ECHONL | ICANON | IEXTEN);
+    raw.c_cflag &= ~tcflag_t(CSIZE | PARENB);
+    raw.c_cflag |= CS8;
+    raw.c_cc[VMIN] = 1;
+    raw.c_cc[VTIME] = 0;
+    g_state.raw = raw;
+  }
+
+  stack_t ss{};
+  ss.ss_sp = g_alt_stack;
+  ss.ss_size = sizeof(g_alt_stack);
+  g_have_alt_stack = ::sigaltstack(&ss, &g_previous_alt_stack) == 0;
+  if (!g_atexit_registered) {
+    std::atexit(restore_at_exit);
+    g_atexit_registered = true;
+  }
+  install_handlers();
+  g_state.active = 1;
+  active_ = true;
+  enter_now();
+}
+
+Terminal::~Terminal() { restore(); }
+
+void Terminal::restore() {
+  if (!active_) return;
+  active_ = false;
+  if (g_state.active) {
+    g_state.active = 0;
+    restore_now();
+  }
+  uninstall_handlers();
+  if (g_have_alt_stack) {
+    ::sigaltstack(&g_previous_alt_stack, nullptr);
+    g_have_alt_stack = false;
+  }
+}
+
+std::span<const InputEvent> Terminal::poll_input() {
+  int count = 0;
+  char buf[512];
+  while (count < InputDecoder::kMaxEvents) {
+    pollfd pfd{options_.in_fd, POLLIN, 0};
+    if (::poll(&pfd, 1, 0) <= 0 || !(pfd.revents & POLLIN)) break;
+    const ssize_t n = ::read(options_.in_fd, buf, sizeof(buf));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    count += decoder_.decode(buf, std::size_t(n), events_ + count, InputDecoder::kMaxEvents - count);
+  }
+  return {events_, std::size_t(count)};
+}
+
+bool Terminal::resized() {
+  if (!g_state.resized) return false;
+  g_state.resized = 0;
+  return true;
+}
+
+bool Terminal::needs_repaint() {
+  if (!g_state.repaint) return false;
+  g_state.repaint = 0;
+  return true;
+}
+
+bool Terminal::quit_requested() const { return g_state.quit != 0; }
+
+}  // namespace tr

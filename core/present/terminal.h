@@ -1,0 +1,121 @@
+#pragma once
+// Owns the terminal while the viewer runs and always gives it back.
+//
+// Entering: alternate screen, hidden cursor, raw input (no echo, no line editing, but ISIG kept
+// so that Ctrl-C and Ctrl-Z still raise SIGINT and SIGTSTP), optional SGR mouse reporting.
+// Leaving, on every path: the destructor or restore(), exit() (atexit), std::terminate (via
+// SIGABRT), SIGINT/SIGTERM/SIGHUP/SIGQUIT, and the crash signals SEGV/BUS/FPE/ILL/ABRT. The
+// signal handlers write a precomputed restore string and the saved termios (write() and
+// tcsetattr() are async-signal-safe) and then re-raise with the default action. SIGTSTP
+// restores and stops; SIGCONT re-enters and asks for a full repaint. SIGWINCH sets a flag.
+// SIGPIPE is ignored, so a vanished reader shows up as EPIPE from write().
+//
+// One Terminal may be active per process (the signal handlers share one static state).
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+
+namespace tr {
+
+// What the environment says about the terminal, without sending it any query (queries can hang
+// on terminals that do not answer).
+struct TerminalEnv {
+  bool truecolor = false;  // COLORTERM is "truecolor" or "24bit"
+  bool no_color = false;   // NO_COLOR is set and not empty
+  bool dumb = false;       // TERM is unset, empty or "dumb"
+};
+TerminalEnv terminal_env_from(const char* colorterm, const char* term, const char* no_color);
+TerminalEnv detect_terminal_env();  // from getenv()
+
+struct TerminalSize {
+  int cols = 0, rows = 0;
+};
+
+enum class Key : uint8_t {
+  Up,
+  Down,
+  Left,
+  Right,
+  Char,       // printable ASCII in ch: letters (WASD, q...), '+', '-', ' ' and the rest
+  Ctrl,       // a control byte: ch is the letter ('l' for Ctrl-L, 'm' for Enter)
+  Escape,     // a lone ESC: nothing followed it within the same read
+  WheelUp,
+  WheelDown,
+  Drag,       // mouse moved with a button held: dx, dy in cells since the last report
+};
+
+struct InputEvent {
+  Key key = Key::Char;
+  char ch = 0;
+  int button = 0;  // Drag: 0 left, 1 middle, 2 right
+  int dx = 0, dy = 0;
+};
+
+// Turns terminal input bytes into events: CSI and SS3 arrows (with or without modifiers), SGR
+// (1006) mouse reports, printable and control bytes. Other escape sequences are skipped whole.
+class InputDecoder {
+ public:
+  static constexpr int kMaxEvents = 128;
+  // Decodes the bytes of one read(). A sequence cut off at the end of the read is kept and
+  // completed by the next call, except a lone ESC, which is the Escape key. Returns the number
+  // of events stored in out (at most max; further events of this read are lost).
+  int decode(const char* data, std::size_t n, InputEvent* out, int max);
+
+ private:
+  // Decodes one complete item at data[0..n); returns the bytes used, 0 if it is incomplete.
+  std::size_t decode_one(const char* data, std::size_t n, bool end_of_read, InputEvent* out, int& count, int max);
+  char carry_[64];
+  std::size_t carry_len_ = 0;
+  bool dragging_ = false;
+  int drag_col_ = 0, drag_row_ = 0;
+};
+
+class Terminal {
+ public:
+  struct Options {
+    int in_fd = 0;
+    int out_fd = 1;
+    bool mouse = false;  // report wheel and drag (modes 1002 + 1006)
+    // SIGINT/SIGTERM/SIGHUP only set quit_requested() (the loop then exits and restores)
+    // instead of restoring and dying at once.
+    bool graceful_quit = false;
+  };
+
+  // Throws std::runtime_error if another Terminal is active.
+  explicit Terminal(const Options& options);
+  Terminal() : Terminal(Options{}) {}
+  ~Terminal();
+  Terminal(const Terminal&) = delete;
+  Terminal& operator=(const Terminal&) = delete;
+
+  // Gives the terminal back now (idempotent); later calls on this object do nothing.
+  void restore();
+
+  static bool is_terminal(int fd);
+  static std::optional<TerminalSize> size_of(int fd);
+  std::optional<TerminalSize> size() const;
+
+  // Reads all pending input without blocking and decodes it. The span is valid until the next
+  // call.
+  std::span<const InputEvent> poll_input();
+
+  // Flags set by signals; each call consumes the flag.
+  bool resized();        // SIGWINCH: query size() and resize the frame
+  bool needs_repaint();  // SIGCONT: the screen content is lost, invalidate the presenter
+  bool quit_requested() const;
+
+  std::string_view enter_string() const { return enter_; }
+  std::string_view restore_string() const { return restore_; }
+
+ private:
+  Options options_;
+  std::string enter_, restore_;
+  bool active_ = false;
+  InputDecoder decoder_;
+  InputEvent events_[InputDecoder::kMaxEvents];
+};
+
+}  // namespace tr
