@@ -16,10 +16,12 @@ inline constexpr int32_t kSubpixelHalf = kSubpixelOne / 2;
 inline constexpr float kGuardBandPixels = 16384.0f;
 
 // Fixed-point position of the centre of pixel column (or row) p.
-inline constexpr int64_t pixel_centre_fixed(int64_t p) { return p * kSubpixelOne + kSubpixelHalf; }
+static constexpr int64_t pixel_centre_fixed(int64_t p) { return p * kSubpixelOne + kSubpixelHalf; }
 
+// (Helpers are static: SIMD translation units include this header with their own -m flags, and
+// internal linkage keeps the linker from merging such a copy into baseline code.)
 // Floor division for a positive divisor (C++ '/' truncates towards zero).
-inline constexpr int64_t floor_div(int64_t n, int64_t d) {
+static constexpr int64_t floor_div(int64_t n, int64_t d) {
   int64_t q = n / d;
   return (n % d != 0 && n < 0) ? q - 1 : q;
 }
@@ -28,7 +30,7 @@ inline constexpr int64_t floor_div(int64_t n, int64_t d) {
 // min p with p * 256 + 128 >= v, i.e. ceil((v - 128) / 256). Spans and row ranges are
 // [first_at_or_after(start), first_at_or_after(end)): a centre exactly on a top or left boundary is
 // in, one on a bottom or right boundary is out (the top-left rule).
-inline constexpr int32_t first_centre_at_or_after(int64_t v) {
+static constexpr int32_t first_centre_at_or_after(int64_t v) {
   return static_cast<int32_t>(-floor_div(-(v - kSubpixelHalf), kSubpixelOne));
 }
 

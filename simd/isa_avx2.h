@@ -1,0 +1,58 @@
+#pragma once
+// AVX2 mapping of the width-neutral vector vocabulary used by kernel.inl: 8 lanes.
+#include <immintrin.h>
+
+#include <cstdint>
+
+#ifndef __AVX2__
+#error "isa_avx2.h needs -mavx2"
+#endif
+
+namespace tr::avx2 {
+
+inline constexpr int kLanes = 8;
+using vf = __m256;
+using vi = __m256i;
+using vm = __m256i;
+
+static inline vf vf_set1(float a) { return _mm256_set1_ps(a); }
+static inline vi vi_set1(int32_t a) { return _mm256_set1_epi32(a); }
+static inline vi vi_lanes() { return _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7); }
+static inline vf vf_add(vf a, vf b) { return _mm256_add_ps(a, b); }
+static inline vf vf_sub(vf a, vf b) { return _mm256_sub_ps(a, b); }
+static inline vf vf_mul(vf a, vf b) { return _mm256_mul_ps(a, b); }
+static inline vf vf_div(vf a, vf b) { return _mm256_div_ps(a, b); }
+static inline vf vf_sqrt(vf a) { return _mm256_sqrt_ps(a); }
+static inline vf vf_max(vf a, vf b) { return _mm256_max_ps(a, b); }
+static inline vf vf_min(vf a, vf b) { return _mm256_min_ps(a, b); }
+static inline vf vf_floor(vf a) { return _mm256_floor_ps(a); }
+static inline vf vf_from_vi(vi a) { return _mm256_cvtepi32_ps(a); }
+static inline vi vi_cvtt(vf a) { return _mm256_cvttps_epi32(a); }
+static inline vi vi_add(vi a, vi b) { return _mm256_add_epi32(a, b); }
+static inline vi vi_sub(vi a, vi b) { return _mm256_sub_epi32(a, b); }
+static inline vi vi_mullo(vi a, vi b) { return _mm256_mullo_epi32(a, b); }
+static inline vi vi_and(vi a, vi b) { return _mm256_and_si256(a, b); }
+static inline vi vi_or(vi a, vi b) { return _mm256_or_si256(a, b); }
+static inline vi vi_min(vi a, vi b) { return _mm256_min_epi32(a, b); }
+static inline vi vi_max(vi a, vi b) { return _mm256_max_epi32(a, b); }
+template <int N> static inline vi vi_sll(vi a) { return _mm256_slli_epi32(a, N); }
+template <int N> static inline vi vi_srl(vi a) { return _mm256_srli_epi32(a, N); }
+
+static inline vm m_gt_f(vf a, vf b) { return _mm256_castps_si256(_mm256_cmp_ps(a, b, _CMP_GT_OQ)); }
+static inline vm m_ge_i(vi a, vi b) { return _mm256_xor_si256(_mm256_cmpgt_epi32(b, a), _mm256_set1_epi32(-1)); }
+static inline vm m_lt_i(vi a, vi b) { return _mm256_cmpgt_epi32(b, a); }
+static inline vm m_and(vm a, vm b) { return _mm256_and_si256(a, b); }
+static inline bool m_any(vm a) { return !_mm256_testz_si256(a, a); }
+static inline int m_count(vm a) { return __builtin_popcount(static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(a)))); }
+static inline vf blend_f(vm m, vf old_value, vf new_value) { return _mm256_blendv_ps(old_value, new_value, _mm256_castsi256_ps(m)); }
+static inline vi blend_i(vm m, vi old_value, vi new_value) { return _mm256_blendv_epi8(old_value, new_value, m); }
+static inline vi count_lanes(vm m, vi counts) { return _mm256_sub_epi32(counts, m); }
+
+static inline vf load_f(const float* p) { return _mm256_load_ps(p); }
+static inline void store_f(float* p, vf a) { _mm256_store_ps(p, a); }
+static inline vi load_i(const uint32_t* p) { return _mm256_load_si256(reinterpret_cast<const __m256i*>(p)); }
+static inline void store_i(uint32_t* p, vi a) { _mm256_store_si256(reinterpret_cast<__m256i*>(p), a); }
+
+static inline vi gather_i(const uint32_t* base, vi idx) { return _mm256_i32gather_epi32(reinterpret_cast<const int*>(base), idx, 4); }
+
+}  // namespace tr::avx2

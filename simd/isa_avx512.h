@@ -1,0 +1,59 @@
+#pragma once
+// AVX-512 (F/BW/DQ/VL) mapping of the width-neutral vector vocabulary used by kernel.inl: 16 lanes,
+// one 64-byte cache line of colour or depth per register, masks in k registers.
+#include <immintrin.h>
+
+#include <cstdint>
+
+#ifndef __AVX512F__
+#error "isa_avx512.h needs -mavx512f"
+#endif
+
+namespace tr::avx512 {
+
+inline constexpr int kLanes = 16;
+using vf = __m512;
+using vi = __m512i;
+using vm = __mmask16;
+
+static inline vf vf_set1(float a) { return _mm512_set1_ps(a); }
+static inline vi vi_set1(int32_t a) { return _mm512_set1_epi32(a); }
+static inline vi vi_lanes() { return _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15); }
+static inline vf vf_add(vf a, vf b) { return _mm512_add_ps(a, b); }
+static inline vf vf_sub(vf a, vf b) { return _mm512_sub_ps(a, b); }
+static inline vf vf_mul(vf a, vf b) { return _mm512_mul_ps(a, b); }
+static inline vf vf_div(vf a, vf b) { return _mm512_div_ps(a, b); }
+static inline vf vf_sqrt(vf a) { return _mm512_sqrt_ps(a); }
+static inline vf vf_max(vf a, vf b) { return _mm512_max_ps(a, b); }
+static inline vf vf_min(vf a, vf b) { return _mm512_min_ps(a, b); }
+static inline vf vf_floor(vf a) { return _mm512_roundscale_ps(a, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC); }
+static inline vf vf_from_vi(vi a) { return _mm512_cvtepi32_ps(a); }
+static inline vi vi_cvtt(vf a) { return _mm512_cvttps_epi32(a); }
+static inline vi vi_add(vi a, vi b) { return _mm512_add_epi32(a, b); }
+static inline vi vi_sub(vi a, vi b) { return _mm512_sub_epi32(a, b); }
+static inline vi vi_mullo(vi a, vi b) { return _mm512_mullo_epi32(a, b); }
+static inline vi vi_and(vi a, vi b) { return _mm512_and_si512(a, b); }
+static inline vi vi_or(vi a, vi b) { return _mm512_or_si512(a, b); }
+static inline vi vi_min(vi a, vi b) { return _mm512_min_epi32(a, b); }
+static inline vi vi_max(vi a, vi b) { return _mm512_max_epi32(a, b); }
+template <int N> static inline vi vi_sll(vi a) { return _mm512_slli_epi32(a, N); }
+template <int N> static inline vi vi_srl(vi a) { return _mm512_srli_epi32(a, N); }
+
+static inline vm m_gt_f(vf a, vf b) { return _mm512_cmp_ps_mask(a, b, _CMP_GT_OQ); }
+static inline vm m_ge_i(vi a, vi b) { return _mm512_cmpge_epi32_mask(a, b); }
+static inline vm m_lt_i(vi a, vi b) { return _mm512_cmplt_epi32_mask(a, b); }
+static inline vm m_and(vm a, vm b) { return static_cast<vm>(a & b); }
+static inline bool m_any(vm a) { return a != 0; }
+static inline int m_count(vm a) { return __builtin_popcount(static_cast<unsigned>(a)); }
+static inline vf blend_f(vm m, vf old_value, vf new_value) { return _mm512_mask_blend_ps(m, old_value, new_value); }
+static inline vi blend_i(vm m, vi old_value, vi new_value) { return _mm512_mask_blend_epi32(m, old_value, new_value); }
+static inline vi count_lanes(vm m, vi counts) { return _mm512_mask_add_epi32(counts, m, counts, _mm512_set1_epi32(1)); }
+
+static inline vf load_f(const float* p) { return _mm512_load_ps(p); }
+static inline void store_f(float* p, vf a) { _mm512_store_ps(p, a); }
+static inline vi load_i(const uint32_t* p) { return _mm512_load_si512(p); }
+static inline void store_i(uint32_t* p, vi a) { _mm512_store_si512(p, a); }
+
+static inline vi gather_i(const uint32_t* base, vi idx) { return _mm512_i32gather_epi32(idx, base, 4); }
+
+}  // namespace tr::avx512

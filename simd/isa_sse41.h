@@ -1,0 +1,64 @@
+#pragma once
+// SSE4.1 mapping of the width-neutral vector vocabulary used by kernel.inl: 4 lanes.
+#include <immintrin.h>
+
+#include <cstdint>
+
+#ifndef __SSE4_1__
+#error "isa_sse41.h needs -msse4.1"
+#endif
+
+namespace tr::sse41 {
+
+inline constexpr int kLanes = 4;
+using vf = __m128;
+using vi = __m128i;
+using vm = __m128i;  // lane mask: all ones or all zeros
+
+static inline vf vf_set1(float a) { return _mm_set1_ps(a); }
+static inline vi vi_set1(int32_t a) { return _mm_set1_epi32(a); }
+static inline vi vi_lanes() { return _mm_setr_epi32(0, 1, 2, 3); }
+static inline vf vf_add(vf a, vf b) { return _mm_add_ps(a, b); }
+static inline vf vf_sub(vf a, vf b) { return _mm_sub_ps(a, b); }
+static inline vf vf_mul(vf a, vf b) { return _mm_mul_ps(a, b); }
+static inline vf vf_div(vf a, vf b) { return _mm_div_ps(a, b); }
+static inline vf vf_sqrt(vf a) { return _mm_sqrt_ps(a); }
+static inline vf vf_max(vf a, vf b) { return _mm_max_ps(a, b); }  // b when either is NaN
+static inline vf vf_min(vf a, vf b) { return _mm_min_ps(a, b); }
+static inline vf vf_floor(vf a) { return _mm_floor_ps(a); }
+static inline vf vf_from_vi(vi a) { return _mm_cvtepi32_ps(a); }
+static inline vi vi_cvtt(vf a) { return _mm_cvttps_epi32(a); }
+static inline vi vi_add(vi a, vi b) { return _mm_add_epi32(a, b); }
+static inline vi vi_sub(vi a, vi b) { return _mm_sub_epi32(a, b); }
+static inline vi vi_mullo(vi a, vi b) { return _mm_mullo_epi32(a, b); }
+static inline vi vi_and(vi a, vi b) { return _mm_and_si128(a, b); }
+static inline vi vi_or(vi a, vi b) { return _mm_or_si128(a, b); }
+static inline vi vi_min(vi a, vi b) { return _mm_min_epi32(a, b); }
+static inline vi vi_max(vi a, vi b) { return _mm_max_epi32(a, b); }
+template <int N> static inline vi vi_sll(vi a) { return _mm_slli_epi32(a, N); }
+template <int N> static inline vi vi_srl(vi a) { return _mm_srli_epi32(a, N); }
+
+static inline vm m_gt_f(vf a, vf b) { return _mm_castps_si128(_mm_cmpgt_ps(a, b)); }
+static inline vm m_ge_i(vi a, vi b) { return _mm_xor_si128(_mm_cmpgt_epi32(b, a), _mm_set1_epi32(-1)); }
+static inline vm m_lt_i(vi a, vi b) { return _mm_cmpgt_epi32(b, a); }
+static inline vm m_and(vm a, vm b) { return _mm_and_si128(a, b); }
+static inline bool m_any(vm a) { return _mm_movemask_ps(_mm_castsi128_ps(a)) != 0; }
+static inline int m_count(vm a) { return __builtin_popcount(static_cast<unsigned>(_mm_movemask_ps(_mm_castsi128_ps(a)))); }
+static inline vf blend_f(vm m, vf old_value, vf new_value) { return _mm_blendv_ps(old_value, new_value, _mm_castsi128_ps(m)); }
+static inline vi blend_i(vm m, vi old_value, vi new_value) {
+  return _mm_castps_si128(_mm_blendv_ps(_mm_castsi128_ps(old_value), _mm_castsi128_ps(new_value), _mm_castsi128_ps(m)));
+}
+static inline vi count_lanes(vm m, vi counts) { return _mm_sub_epi32(counts, m); }  // +1 where set
+
+static inline vf load_f(const float* p) { return _mm_load_ps(p); }
+static inline void store_f(float* p, vf a) { _mm_store_ps(p, a); }
+static inline vi load_i(const uint32_t* p) { return _mm_load_si128(reinterpret_cast<const __m128i*>(p)); }
+static inline void store_i(uint32_t* p, vi a) { _mm_store_si128(reinterpret_cast<__m128i*>(p), a); }
+
+// No gather in SSE: four scalar loads. Indices are always in range (the sampler clamps them).
+static inline vi gather_i(const uint32_t* base, vi idx) {
+  return _mm_setr_epi32(static_cast<int>(base[_mm_cvtsi128_si32(idx)]), static_cast<int>(base[_mm_extract_epi32(idx, 1)]),
+                        static_cast<int>(base[_mm_extract_epi32(idx, 2)]), static_cast<int>(base[_mm_extract_epi32(idx, 3)]));
+}
+
+}  // namespace tr::sse41

@@ -1,0 +1,226 @@
+// The width-neutral raster kernel, included by raster_<isa>.cpp inside namespace tr::<isa> after
+// that ISA's isa_<isa>.h (vf, vi, vm, kLanes and the vf_*/vi_*/m_* operations).
+//
+// Coverage comes from the same exact scanline walk as the scalar reference (edge_walk.h); the span
+// of each row is then processed kLanes pixels at a time, in groups aligned to kLanes so that every
+// colour/depth access is one aligned vector (rows are padded to 16 pixels, tiles start at
+// multiples of 16, so a group never leaves its tile). The ragged ends of a span are lane masks.
+// Every value is computed with the IEEE operations of raster_scalar.cpp / shade_scalar.h in the
+// same order, so the bytes written are identical to the reference.
+//
+// Only intrinsics and static helpers are used here: an inline function shared with baseline code
+// could be merged by the linker with the copy compiled for this ISA.
+
+namespace {
+
+constexpr float kInv255 = 1.0f / 255.0f;
+
+static inline int imin(int a, int b) { return a < b ? a : b; }
+static inline int imax(int a, int b) { return a > b ? a : b; }
+
+static inline vf clamp01(vf x) { return vf_min(vf_max(x, vf_set1(0.0f)), vf_set1(1.0f)); }
+
+// cvtt(clamp01(base * k) * 255 + 0.5), as channel_byte().
+static inline vi channel_byte(vf base, vf k) {
+  return vi_cvtt(vf_add(vf_mul(clamp01(vf_mul(base, k)), vf_set1(255.0f)), vf_set1(0.5f)));
+}
+
+static inline vf channel_of(vi texel, int shift) {
+  const vi c = shift == 0 ? vi_and(texel, vi_set1(0xff))
+               : shift == 8 ? vi_and(vi_srl<8>(texel), vi_set1(0xff))
+                            : vi_and(vi_srl<16>(texel), vi_set1(0xff));
+  return vf_mul(vf_from_vi(c), vf_set1(kInv255));
+}
+
+// sample_nearest(): repeat wrap, v = 0 at the bottom row.
+static inline vi sample_nearest(const DrawState& ds, vf u, vf v) {
+  const vf uf = vf_sub(u, vf_floor(u)), vfr = vf_sub(v, vf_floor(v));
+  const vi tx = vi_min(vi_max(vi_cvtt(vf_mul(uf, vf_set1(ds.tex_wf))), vi_set1(0)), vi_set1(ds.tex_w - 1));
+  const vi ty = vi_min(vi_max(vi_cvtt(vf_mul(vfr, vf_set1(ds.tex_hf))), vi_set1(0)), vi_set1(ds.tex_h - 1));
+  const vi row = vi_sub(vi_set1(ds.tex_h - 1), ty);
+  return gather_i(ds.texels, vi_add(vi_mullo(row, vi_set1(ds.tex_w)), tx));
+}
+
+// max(0, (n . l) * inv_len) with l a broadcast unit vector, as ref::lambert().
+static inline vf lambert(const vf n[3], vf lx, vf ly, vf lz, vf inv_len) {
+  const vf d = vf_add(vf_add(vf_mul(n[0], lx), vf_mul(n[1], ly)), vf_mul(n[2], lz));
+  return vf_max(vf_mul(d, inv_len), vf_set1(0.0f));
+}
+
+// ref::light_factor() on kLanes normals (and positions) at once.
+template <bool PointLights>
+static inline void light_factor(const DrawState& ds, const vf n[3], const vf p[3], vf k[3]) {
+  const vf inv_len = vf_div(vf_set1(1.0f), vf_sqrt(vf_add(vf_add(vf_mul(n[0], n[0]), vf_mul(n[1], n[1])), vf_mul(n[2], n[2]))));
+  for (int c = 0; c < 3; ++c) k[c] = vf_set1(ds.ambient[c]);
+  for (int i = 0; i < ds.dir_count; ++i) {
+    const vf lam = lambert(n, vf_set1(ds.dir[i][0]), vf_set1(ds.dir[i][1]), vf_set1(ds.dir[i][2]), inv_len);
+    for (int c = 0; c < 3; ++c) k[c] = vf_add(k[c], vf_mul(vf_set1(ds.dir_scale[i][c]), lam));
+  }
+  if constexpr (PointLights) {
+    for (int i = 0; i < ds.point_count; ++i) {
+      vf l[3];
+      for (int c = 0; c < 3; ++c) l[c] = vf_sub(vf_set1(ds.point_pos[i][c]), p[c]);
+      const vf inv_l = vf_div(vf_set1(1.0f), vf_sqrt(vf_add(vf_add(vf_mul(l[0], l[0]), vf_mul(l[1], l[1])), vf_mul(l[2], l[2]))));
+      for (int c = 0; c < 3; ++c) l[c] = vf_mul(l[c], inv_l);
+      const vf lam = lambert(n, l[0], l[1], l[2], inv_len);
+      for (int c = 0; c < 3; ++c) k[c] = vf_add(k[c], vf_mul(vf_set1(ds.point_scale[i][c]), lam));
+    }
+  }
+}
+
+template <ShadingMode Mode, bool Textured, bool Perspective, bool PointLights>
+struct Fragments {
+  // Colours of kLanes fragments; rows[] holds each plane evaluated at this row.
+  static inline vi shade(const DrawState& ds, const Plane* pl, const float* rows, vf fx, vf z) {
+    const vf recip = Perspective ? vf_div(vf_set1(1.0f), z) : vf_set1(1.0f);
+    auto attr = [&](int i) {
+      const vf a = vf_add(vf_set1(rows[i]), vf_mul(vf_set1(pl[i].dx), fx));
+      return Perspective ? vf_mul(a, recip) : a;
+    };
+    const vi opaque = vi_set1(static_cast<int32_t>(0xff000000u));
+    vf base[3];
+    if constexpr (Textured) {
+      const vi texel = sample_nearest(ds, attr(ds.uv_plane), attr(ds.uv_plane + 1));
+      if constexpr (Mode == ShadingMode::Unlit) return vi_or(texel, opaque);
+      base[0] = channel_of(texel, 0);
+      base[1] = channel_of(texel, 8);
+      base[2] = channel_of(texel, 16);
+    } else {
+      if constexpr (Mode == ShadingMode::Unlit) return vi_set1(static_cast<int32_t>(ds.base_packed));
+      for (int c = 0; c < 3; ++c) base[c] = vf_set1(ds.base[c]);
+    }
+    vf k[3];
+    if constexpr (Mode == ShadingMode::Flat) {
+      const Plane& f = pl[ds.light_plane];
+      k[0] = vf_set1(f.c);
+      k[1] = vf_set1(f.dx);
+      k[2] = vf_set1(f.dy);
+    } else if constexpr (Mode == ShadingMode::Gouraud) {
+      for (int c = 0; c < 3; ++c) k[c] = attr(ds.light_plane + c);
+    } else if constexpr (Mode == ShadingMode::Phong) {
+      const int np = ds.normal_plane;
+      vf n[3], p[3];
+      for (int c = 0; c < 3; ++c) n[c] = vf_add(vf_set1(rows[np + c]), vf_mul(vf_set1(pl[np + c].dx), fx));
+      if constexpr (PointLights) {
+        for (int c = 0; c < 3; ++c) p[c] = attr(ds.world_plane + c);
+      }
+      light_factor<PointLights>(ds, n, p, k);
+    }
+    const vi r = channel_byte(base[0], k[0]), g = channel_byte(base[1], k[1]), b = channel_byte(base[2], k[2]);
+    return vi_or(vi_or(r, vi_sll<8>(g)), vi_or(vi_sll<16>(b), opaque));
+  }
+};
+
+template <ShadingMode Mode, bool Textured, bool Perspective, bool PointLights>
+void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTarget& rt, const TileRect& rect,
+                   bool full_tile, RasterCounters& counters) {
+  using F = Fragments<Mode, Textured, Perspective, PointLights>;
+  const int y_begin = imax(t.by0, rect.y0), y_end = imin(t.by1, rect.y1);
+  const int x_lo = imax(t.bx0, rect.x0), x_hi = imin(t.bx1, rect.x1);
+  if (y_begin >= y_end || x_lo >= x_hi) return;
+  const Plane* pl = reinterpret_cast<const Plane*>(&t + 1);
+  const int np = t.plane_count;
+  ScanlineWalk walk{};
+  if (!full_tile) scanline_walk_init(walk, t, y_begin);
+  const vi lanes = vi_lanes();
+  const vf dz = vf_set1(t.depth.dx);
+  float rows[kMaxAttributePlanes];
+  uint64_t covered = 0, shaded = 0;
+  for (int y = y_begin; y < y_end; ++y) {
+    int xb = x_lo, xe = x_hi;
+    if (!full_tile) {
+      scanline_walk_span(walk, xb, xe);
+      scanline_walk_next(walk, t);
+      xb = imax(xb, x_lo);
+      xe = imin(xe, x_hi);
+      if (xb >= xe) continue;
+    }
+    const float fy = static_cast<float>(y - t.by0) + 0.5f;
+    const vf zrow = vf_set1(t.depth.c + t.depth.dy * fy);
+    for (int i = 0; i < np; ++i) rows[i] = pl[i].c + pl[i].dy * fy;
+    uint32_t* color = rt.color + static_cast<std::size_t>(y) * rt.stride;
+    float* depth = rt.depth + static_cast<std::size_t>(y) * rt.stride;
+    uint32_t* overdraw = rt.overdraw ? rt.overdraw + static_cast<std::size_t>(y) * rt.stride : nullptr;
+    covered += static_cast<uint64_t>(xe - xb);
+    const vi vxb = vi_set1(xb), vxe = vi_set1(xe);
+    for (int gx = xb & ~(kLanes - 1); gx < xe; gx += kLanes) {
+      const vi x = vi_add(vi_set1(gx), lanes);
+      const vm inside = m_and(m_ge_i(x, vxb), m_lt_i(x, vxe));
+      if (overdraw) store_i(overdraw + gx, count_lanes(inside, load_i(overdraw + gx)));
+      const vf fx = vf_add(vf_from_vi(vi_sub(x, vi_set1(t.bx0))), vf_set1(0.5f));
+      const vf z = vf_add(zrow, vf_mul(dz, fx));
+      const vf old_z = load_f(depth + gx);
+      const vm pass = m_and(inside, m_gt_f(z, old_z));
+      if (!m_any(pass)) continue;
+      store_f(depth + gx, blend_f(pass, old_z, z));
+      const vi c = F::shade(ds, pl, rows, fx, z);
+      store_i(color + gx, blend_i(pass, load_i(color + gx), c));
+      shaded += static_cast<uint64_t>(m_count(pass));
+    }
+  }
+  counters.pixels_covered += covered;
+  counters.pixels_shaded += shaded;
+}
+
+using DrawFn = void (*)(const ScreenTriangle&, const DrawState&, const RasterTarget&, const TileRect&, bool,
+                        RasterCounters&);
+
+template <ShadingMode Mode, bool Textured>
+DrawFn pick_projection(const DrawState& ds) {
+  const bool points = Mode == ShadingMode::Phong && ds.point_count > 0;
+  if (ds.perspective) return points ? draw_triangle<Mode, Textured, true, true> : draw_triangle<Mode, Textured, true, false>;
+  return points ? draw_triangle<Mode, Textured, false, true> : draw_triangle<Mode, Textured, false, false>;
+}
+
+template <ShadingMode Mode>
+DrawFn pick_texture(const DrawState& ds) {
+  return ds.textured ? pick_projection<Mode, true>(ds) : pick_projection<Mode, false>(ds);
+}
+
+DrawFn pick_draw(const DrawState& ds) {
+  switch (ds.mode) {
+    case ShadingMode::Unlit: return pick_texture<ShadingMode::Unlit>(ds);
+    case ShadingMode::Flat: return pick_texture<ShadingMode::Flat>(ds);
+    case ShadingMode::Gouraud: return pick_texture<ShadingMode::Gouraud>(ds);
+    case ShadingMode::Phong: break;
+  }
+  return pick_texture<ShadingMode::Phong>(ds);
+}
+
+void clear_tile(const TileWork& w) {
+  const vi color = vi_set1(static_cast<int32_t>(w.clear_color));
+  const vf zero = vf_set1(0.0f);
+  const vi none = vi_set1(0);
+  // Tiles start at multiples of 16 and rows are padded to 16, so whole groups cover the tile.
+  const int x_end = (w.rect.x1 + kLanes - 1) & ~(kLanes - 1);
+  for (int y = w.rect.y0; y < w.rect.y1; ++y) {
+    const std::size_t row = static_cast<std::size_t>(y) * w.target.stride;
+    for (int x = w.rect.x0; x < x_end; x += kLanes) {
+      store_i(w.target.color + row + x, color);
+      store_f(w.target.depth + row + x, zero);
+      if (w.target.overdraw) store_i(w.target.overdraw + row + x, none);
+    }
+  }
+}
+
+}  // namespace
+
+void raster_tile(const TileWork& work, RasterCounters& counters) {
+  if (work.clear) clear_tile(work);
+  const DrawState* last_state = nullptr;
+  DrawFn draw = nullptr;
+  for (int b = 0; b < work.bin_count; ++b) {
+    const BinRange& bin = work.bins[b];
+    for (uint32_t i = 0; i < bin.count; ++i) {
+      const uint32_t ref = bin.refs[i];
+      const ScreenTriangle* t =
+          reinterpret_cast<const ScreenTriangle*>(bin.arena + static_cast<std::size_t>(ref & ~kBinFullTile) * 16u);
+      const DrawState* ds = &work.draws[t->draw];
+      if (ds != last_state) {
+        draw = pick_draw(*ds);
+        last_state = ds;
+      }
+      draw(*t, *ds, work.target, work.rect, (ref & kBinFullTile) != 0, counters);
+    }
+  }
+}
