@@ -54,6 +54,19 @@ static inline void store_f(float* p, vf a) { _mm512_store_ps(p, a); }
 static inline vi load_i(const uint32_t* p) { return _mm512_load_si512(p); }
 static inline void store_i(uint32_t* p, vi a) { _mm512_store_si512(p, a); }
 
-static inline vi gather_i(const uint32_t* base, vi idx) { return _mm512_i32gather_epi32(idx, base, 4); }
+// Only active lanes load (the others would touch random texels); inactive lanes read as 0.
+// A 16-lane gather costs about as much as 16 loads whatever the mask, so the few lanes of a small
+// triangle's span are fetched one by one instead.
+static inline vi gather_i(const uint32_t* base, vi idx, vm active) {
+  if (__builtin_popcount(active) > 4) return _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), active, idx, base, 4);
+  alignas(64) int32_t i[16];
+  _mm512_store_si512(i, idx);
+  vi out = _mm512_setzero_si512();
+  for (unsigned bits = active; bits; bits &= bits - 1) {
+    const int l = __builtin_ctz(bits);
+    out = _mm512_mask_set1_epi32(out, static_cast<__mmask16>(1u << l), static_cast<int32_t>(base[i[l]]));
+  }
+  return out;
+}
 
 }  // namespace tr::avx512

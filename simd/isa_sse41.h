@@ -55,10 +55,15 @@ static inline void store_f(float* p, vf a) { _mm_store_ps(p, a); }
 static inline vi load_i(const uint32_t* p) { return _mm_load_si128(reinterpret_cast<const __m128i*>(p)); }
 static inline void store_i(uint32_t* p, vi a) { _mm_store_si128(reinterpret_cast<__m128i*>(p), a); }
 
-// No gather in SSE: four scalar loads. Indices are always in range (the sampler clamps them).
-static inline vi gather_i(const uint32_t* base, vi idx) {
-  return _mm_setr_epi32(static_cast<int>(base[_mm_cvtsi128_si32(idx)]), static_cast<int>(base[_mm_extract_epi32(idx, 1)]),
-                        static_cast<int>(base[_mm_extract_epi32(idx, 2)]), static_cast<int>(base[_mm_extract_epi32(idx, 3)]));
+// No gather in SSE: scalar loads of the active lanes (inactive lanes read as 0). Lanes outside the
+// triangle hold extrapolated coordinates that would touch random texels, so they are not loaded.
+static inline vi gather_i(const uint32_t* base, vi idx, vm active) {
+  alignas(16) int32_t i[4], out[4] = {0, 0, 0, 0};
+  _mm_store_si128(reinterpret_cast<__m128i*>(i), idx);
+  const int bits = _mm_movemask_ps(_mm_castsi128_ps(active));
+  for (int l = 0; l < 4; ++l)
+    if (bits & (1 << l)) out[l] = static_cast<int32_t>(base[i[l]]);
+  return _mm_load_si128(reinterpret_cast<const __m128i*>(out));
 }
 
 }  // namespace tr::sse41

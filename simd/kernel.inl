@@ -33,12 +33,12 @@ static inline vf channel_of(vi texel, int shift) {
 }
 
 // sample_nearest(): repeat wrap, v = 0 at the bottom row.
-static inline vi sample_nearest(const DrawState& ds, vf u, vf v) {
+static inline vi sample_nearest(const DrawState& ds, vf u, vf v, vm active) {
   const vf uf = vf_sub(u, vf_floor(u)), vfr = vf_sub(v, vf_floor(v));
   const vi tx = vi_min(vi_max(vi_cvtt(vf_mul(uf, vf_set1(ds.tex_wf))), vi_set1(0)), vi_set1(ds.tex_w - 1));
   const vi ty = vi_min(vi_max(vi_cvtt(vf_mul(vfr, vf_set1(ds.tex_hf))), vi_set1(0)), vi_set1(ds.tex_h - 1));
   const vi row = vi_sub(vi_set1(ds.tex_h - 1), ty);
-  return gather_i(ds.texels, vi_add(vi_mullo(row, vi_set1(ds.tex_w)), tx));
+  return gather_i(ds.texels, vi_add(vi_mullo(row, vi_set1(ds.tex_w)), tx), active);
 }
 
 // max(0, (n . l) * inv_len) with l a broadcast unit vector, as ref::lambert().
@@ -71,7 +71,7 @@ static inline void light_factor(const DrawState& ds, const vf n[3], const vf p[3
 template <ShadingMode Mode, bool Textured, bool Perspective, bool PointLights>
 struct Fragments {
   // Colours of kLanes fragments; rows[] holds each plane evaluated at this row.
-  static inline vi shade(const DrawState& ds, const Plane* pl, const float* rows, vf fx, vf z) {
+  static inline vi shade(const DrawState& ds, const Plane* pl, const float* rows, vf fx, vf z, vm active) {
     const vf recip = Perspective ? vf_div(vf_set1(1.0f), z) : vf_set1(1.0f);
     auto attr = [&](int i) {
       const vf a = vf_add(vf_set1(rows[i]), vf_mul(vf_set1(pl[i].dx), fx));
@@ -80,7 +80,7 @@ struct Fragments {
     const vi opaque = vi_set1(static_cast<int32_t>(0xff000000u));
     vf base[3];
     if constexpr (Textured) {
-      const vi texel = sample_nearest(ds, attr(ds.uv_plane), attr(ds.uv_plane + 1));
+      const vi texel = sample_nearest(ds, attr(ds.uv_plane), attr(ds.uv_plane + 1), active);
       if constexpr (Mode == ShadingMode::Unlit) return vi_or(texel, opaque);
       base[0] = channel_of(texel, 0);
       base[1] = channel_of(texel, 8);
@@ -153,7 +153,7 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
       const vm pass = m_and(inside, m_gt_f(z, old_z));
       if (!m_any(pass)) continue;
       store_f(depth + gx, blend_f(pass, old_z, z));
-      const vi c = F::shade(ds, pl, rows, fx, z);
+      const vi c = F::shade(ds, pl, rows, fx, z, pass);
       store_i(color + gx, blend_i(pass, load_i(color + gx), c));
       shaded += static_cast<uint64_t>(m_count(pass));
     }
