@@ -2,7 +2,7 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 file(GLOB TILERAST_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(tilerast_tests ${TILERAST_TEST_SOURCES})
-target_link_libraries(tilerast_tests PRIVATE tilerast_simd tilerast_core GTest::gtest GTest::gtest_main PkgConfig::STB)
+target_link_libraries(tilerast_tests PRIVATE tilerast_core GTest::gtest GTest::gtest_main PkgConfig::STB)
 target_compile_definitions(tilerast_tests PRIVATE
   TILERAST_BINARY="$<TARGET_FILE:tilerast>" TILERAST_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 add_dependencies(tilerast_tests tilerast)
