@@ -53,6 +53,10 @@ static inline void store_f(float* p, vf a) { _mm256_store_ps(p, a); }
 static inline vi load_i(const uint32_t* p) { return _mm256_load_si256(reinterpret_cast<const __m256i*>(p)); }
 static inline void store_i(uint32_t* p, vi a) { _mm256_store_si256(reinterpret_cast<__m256i*>(p), a); }
 
+// Non-temporal stores: for tiles that only get cleared, no read-for-ownership of the lines.
+static inline void stream_i(uint32_t* p, vi a) { _mm256_stream_si256(reinterpret_cast<__m256i*>(p), a); }
+static inline void stream_f(float* p, vf a) { _mm256_stream_ps(p, a); }
+
 // Only active lanes load (the others would touch random texels); inactive lanes read as 0.
 static inline vi gather_i(const uint32_t* base, vi idx, vm active) {
   return _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), reinterpret_cast<const int*>(base), idx, active, 4);

@@ -54,6 +54,10 @@ static inline void store_f(float* p, vf a) { _mm512_store_ps(p, a); }
 static inline vi load_i(const uint32_t* p) { return _mm512_load_si512(p); }
 static inline void store_i(uint32_t* p, vi a) { _mm512_store_si512(p, a); }
 
+// Non-temporal stores: for tiles that only get cleared, no read-for-ownership of the lines.
+static inline void stream_i(uint32_t* p, vi a) { _mm512_stream_si512(reinterpret_cast<__m512i*>(p), a); }
+static inline void stream_f(float* p, vf a) { _mm512_stream_ps(p, a); }
+
 // Only active lanes load (the others would touch random texels); inactive lanes read as 0.
 // A 16-lane gather costs about as much as 16 loads whatever the mask, so the few lanes of a small
 // triangle's span are fetched one by one instead.

@@ -55,6 +55,10 @@ static inline void store_f(float* p, vf a) { _mm_store_ps(p, a); }
 static inline vi load_i(const uint32_t* p) { return _mm_load_si128(reinterpret_cast<const __m128i*>(p)); }
 static inline void store_i(uint32_t* p, vi a) { _mm_store_si128(reinterpret_cast<__m128i*>(p), a); }
 
+// Non-temporal stores: for tiles that only get cleared, no read-for-ownership of the lines.
+static inline void stream_i(uint32_t* p, vi a) { _mm_stream_si128(reinterpret_cast<__m128i*>(p), a); }
+static inline void stream_f(float* p, vf a) { _mm_stream_ps(p, a); }
+
 // No gather in SSE: scalar loads of the active lanes (inactive lanes read as 0). Lanes outside the
 // triangle hold extrapolated coordinates that would touch random texels, so they are not loaded.
 static inline vi gather_i(const uint32_t* base, vi idx, vm active) {

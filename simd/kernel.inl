@@ -187,6 +187,9 @@ DrawFn pick_draw(const DrawState& ds) {
   return pick_texture<ShadingMode::Phong>(ds);
 }
 
+// A tile that no triangle touches is only written by its clear, so the clear streams past the
+// caches (no read for ownership; about half the memory traffic for the background of a frame).
+template <bool Streaming>
 void clear_tile(const TileWork& w) {
   const vi color = vi_set1(static_cast<int32_t>(w.clear_color));
   const vf zero = vf_set1(0.0f);
@@ -196,17 +199,27 @@ void clear_tile(const TileWork& w) {
   for (int y = w.rect.y0; y < w.rect.y1; ++y) {
     const std::size_t row = static_cast<std::size_t>(y) * w.target.stride;
     for (int x = w.rect.x0; x < x_end; x += kLanes) {
-      store_i(w.target.color + row + x, color);
-      store_f(w.target.depth + row + x, zero);
-      if (w.target.overdraw) store_i(w.target.overdraw + row + x, none);
+      if constexpr (Streaming) {
+        stream_i(w.target.color + row + x, color);
+        stream_f(w.target.depth + row + x, zero);
+        if (w.target.overdraw) stream_i(w.target.overdraw + row + x, none);
+      } else {
+        store_i(w.target.color + row + x, color);
+        store_f(w.target.depth + row + x, zero);
+        if (w.target.overdraw) store_i(w.target.overdraw + row + x, none);
+      }
     }
   }
+  if constexpr (Streaming) _mm_sfence();  // order the streamed lines before the tile is reported done
 }
 
 }  // namespace
 
 void raster_tile(const TileWork& work, RasterCounters& counters) {
-  if (work.clear) clear_tile(work);
+  if (work.clear) {
+    if (work.bin_count == 0) clear_tile<true>(work);
+    else clear_tile<false>(work);
+  }
   const DrawState* last_state = nullptr;
   DrawFn draw = nullptr;
   for (int b = 0; b < work.bin_count; ++b) {
