@@ -1,0 +1,506 @@
+// `tilerast demo`: models turning in the terminal, with an orbit camera, a HUD and live switches
+// (shading, projection, backend, threads). Frame k+1 renders while frame k is written.
+#include <poll.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "commands.h"
+#include "options.h"
+#include "present/console_presenter.h"
+#include "present/png_writer.h"
+#include "present/terminal.h"
+#include "renderer.h"
+#include "scene/canonical_scenes.h"
+
+namespace tr::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct DemoOptions {
+  std::vector<std::string> models;
+  int fps = 60, frames = 0;
+  std::string hud = "on", dump_last_frame, color = "auto", glyph = "halfblock", size;
+  bool hold = false;
+  CommonOptions common;
+};
+
+constexpr float kStartDistance = 2.5f, kMinDistance = 0.6f, kMaxDistance = 20.0f;
+constexpr float kKeyStepDeg = 5.0f, kDragStepDeg = 3.0f, kZoomStep = 1.1f;
+constexpr int kOutFd = 1, kInFd = 0;
+constexpr uint32_t kHudFg = pack_rgba(240, 240, 240), kHudBg = pack_rgba(0, 0, 0);
+// Shown when the terminal size cannot be read (stdout is a file or a pipe) and --size is absent.
+constexpr int kFallbackCols = 80, kFallbackRows = 24;
+
+const char* const kDefaultModels[] = {"spot/spot.obj", "cow.obj", "stanford-bunny.obj", "suzanne.obj", "teapot.obj"};
+
+// The `m` cycle: four shadings of filled triangles, then wireframe.
+constexpr int kLookCount = 5;
+const char* const kLookNames[kLookCount] = {"unlit", "flat", "gouraud", "phong", "wireframe"};
+void apply_look(int look, RenderSettings& s) {
+  static const ShadingMode shading[] = {ShadingMode::Unlit, ShadingMode::Flat, ShadingMode::Gouraud, ShadingMode::Phong};
+  if (look == 4) {
+    s.primitives = PrimitiveMode::Wireframe;
+  } else {
+    s.primitives = PrimitiveMode::Triangles;
+    s.shading = shading[look];
+  }
+}
+const char* look_name(const RenderSettings& s) {
+  if (s.primitives == PrimitiveMode::Wireframe) return "wireframe";
+  if (s.primitives == PrimitiveMode::Points) return "points";
+  switch (s.shading) {
+    case ShadingMode::Unlit: return "unlit";
+    case ShadingMode::Flat: return "flat";
+    case ShadingMode::Gouraud: return "gouraud";
+    default: return "phong";
+  }
+}
+int look_index(const RenderSettings& s) {
+  const char* name = look_name(s);
+  for (int i = 0; i < kLookCount; ++i)
+    if (std::strcmp(name, kLookNames[i]) == 0) return i;
+  return kLookCount - 1;  // points: the next press starts the cycle over
+}
+
+std::string model_label(const std::string& path) {
+  std::string name = path.substr(path.find_last_of('/') + 1);
+  const std::size_t dot = name.rfind('.');
+  return dot == std::string::npos ? name : name.substr(0, dot);
+}
+
+// The orbit camera: SCENES.md's camera turned about the origin by yaw (about +Y) and pitch, at
+// `distance`. The orthographic view spans what the perspective one shows at the origin, so zoom
+// works in both.
+Camera orbit_camera(int width, int height, float pixel_aspect, Projection projection, float yaw_deg, float pitch_deg,
+                    float distance) {
+  constexpr float kFovY = 60.0f, kNear = 0.1f, kFar = 100.0f;
+  Camera cam;
+  const float aspect = static_cast<float>(width) / (static_cast<float>(height) * pixel_aspect);
+  cam.set_orthographic(2.0f * distance * std::tan(glm::radians(kFovY * 0.5f)), aspect, kNear, kFar);
+  cam.set_perspective(kFovY, aspect, kNear, kFar);
+  cam.set_projection(projection);
+  const float yaw = glm::radians(yaw_deg), pitch = glm::radians(pitch_deg);
+  const glm::vec3 eye = distance * glm::vec3(std::cos(pitch) * std::sin(yaw), std::sin(pitch), std::cos(pitch) * std::cos(yaw));
+  cam.look_at(eye, glm::vec3(0.0f), glm::vec3(0.0f, 1.0f, 0.0f));
+  return cam;
+}
+
+// Truecolor when the environment says so (research/terminal.md 6.1.7: COLORTERM, or a TERM that
+// implies it, e.g. tmux's), else the xterm-256 palette.
+ColorMode auto_color_mode(const TerminalEnv& env) {
+  if (env.truecolor) return ColorMode::TrueColor;
+  const char* term = std::getenv("TERM");
+  const std::string t = term ? term : "";
+  for (const char* hint : {"direct", "truecolor", "24bit", "tmux", "kitty"})
+    if (t.find(hint) != std::string::npos) return ColorMode::TrueColor;
+  return ColorMode::Palette256;
+}
+
+// One of the two frames in flight: the render target and, with the HUD on, the presented image
+// (a HUD row on top of the rendered pixels).
+struct FrameSlot {
+  Framebuffer fb;
+  std::vector<uint32_t> composed;
+  int hud_px = 0;
+
+  ImageView view() const {
+    if (hud_px == 0) return fb.view();
+    return {composed.data(), fb.width(), fb.height() + hud_px, fb.width()};
+  }
+  void compose() {
+    if (hud_px == 0) return;
+    const int w = fb.width();
+    std::fill(composed.begin(), composed.begin() + std::size_t(w) * hud_px, kHudBg);
+    for (int y = 0; y < fb.height(); ++y)
+      std::memcpy(composed.data() + std::size_t(y + hud_px) * w, fb.color_row(y), std::size_t(w) * sizeof(uint32_t));
+  }
+  void resize(int w, int h, int hud) {
+    fb.resize(w, h);
+    hud_px = hud;
+    composed.assign(hud ? std::size_t(w) * (h + hud) : 0, kHudBg);
+  }
+};
+
+struct PresentOutcome {
+  PresentResult result = PresentResult::Sent;
+  int err = 0;
+  double ms = 0.0;
+};
+
+class Demo {
+ public:
+  explicit Demo(DemoOptions& o) : o_(o) {}
+  int run();
+
+ private:
+  void handle_input();
+  void handle_event(const InputEvent& e);
+  void resize_frames();
+  void render_frame(FrameSlot& slot);
+  void draw_hud();
+  void start_present(FrameSlot& slot, bool must_deliver);
+  bool finish_present();  // joins the presenting thread; false when output failed
+  bool quit_signalled() const { return term_ && term_->quit_requested(); }
+  void hold_last_frame();
+  void print_statistics(double seconds) const;
+
+  DemoOptions& o_;
+  bool tty_ = false, hud_ = true, fixed_size_ = false;
+  int fixed_w_ = 0, fixed_h_ = 0;
+  Glyph glyph_ = Glyph::HalfBlock;
+  std::unique_ptr<Terminal> term_;
+  std::unique_ptr<Renderer> renderer_;
+  std::unique_ptr<ConsolePresenter> presenter_;
+  SceneBuilder builder_;
+  std::vector<std::string> models_;
+  std::vector<int> thread_counts_;
+  int model_ = 0;
+  RenderSettings settings_;
+  Projection projection_ = Projection::Perspective;
+  float yaw_ = 0.0f, pitch_ = 0.0f, distance_ = kStartDistance;
+  int spin_deg_ = 0;
+  bool paused_ = false, quit_ = false;
+  // Changes to the frames or the presenter wait until no frame is being presented.
+  bool resize_ = false, invalidate_ = false;
+
+  FrameSlot slots_[2];
+  std::thread presenting_;
+  bool in_flight_ = false;
+  PresentOutcome outcome_;
+  const FrameSlot* last_presented_ = nullptr;
+  bool output_failed_ = false;
+  std::string output_error_;
+
+  FrameStats frame_stats_;
+  int64_t frames_ = 0;
+  double render_ms_total_ = 0.0, present_ms_total_ = 0.0, last_render_ms_ = 0.0, last_present_ms_ = 0.0;
+  int64_t last_bytes_ = 0;
+  // fps over the last half second, for the HUD
+  Clock::time_point fps_window_start_;
+  int64_t fps_window_frames_ = 0;
+  double hud_fps_ = 0.0;
+};
+
+void Demo::handle_event(const InputEvent& e) {
+  auto cycle_backend = [&] {
+    const std::vector<Backend> all = supported_backends();
+    auto it = std::find(all.begin(), all.end(), renderer_->backend());
+    renderer_->set_backend(it == all.end() || it + 1 == all.end() ? all.front() : *(it + 1));
+  };
+  auto cycle_threads = [&] {
+    auto it = std::upper_bound(thread_counts_.begin(), thread_counts_.end(), renderer_->threads());
+    renderer_->set_threads(it == thread_counts_.end() ? thread_counts_.front() : *it);
+  };
+  switch (e.key) {
+    case Key::Left: yaw_ -= kKeyStepDeg; break;
+    case Key::Right: yaw_ += kKeyStepDeg; break;
+    case Key::Up: pitch_ += kKeyStepDeg; break;
+    case Key::Down: pitch_ -= kKeyStepDeg; break;
+    case Key::WheelUp: distance_ /= kZoomStep; break;
+    case Key::WheelDown: distance_ *= kZoomStep; break;
+    case Key::Drag:
+      yaw_ -= kDragStepDeg * e.dx;
+      pitch_ += kDragStepDeg * e.dy;
+      break;
+    case Key::Escape: quit_ = true; break;
+    case Key::Ctrl:
+      if (e.ch == 'l') invalidate_ = true;
+      break;
+    case Key::Char:
+      switch (e.ch) {
+        case 'a': case 'A': yaw_ -= kKeyStepDeg; break;
+        case 'd': case 'D': yaw_ += kKeyStepDeg; break;
+        case 'w': case 'W': pitch_ += kKeyStepDeg; break;
+        case 's': case 'S': pitch_ -= kKeyStepDeg; break;
+        case '+': case '=': distance_ /= kZoomStep; break;
+        case '-': case '_': distance_ *= kZoomStep; break;
+        case 'n': model_ = (model_ + 1) % int(models_.size()); break;
+        case 'p': model_ = (model_ + int(models_.size()) - 1) % int(models_.size()); break;
+        case 'm': apply_look((look_index(settings_) + 1) % kLookCount, settings_); break;
+        case 'o':
+          projection_ = projection_ == Projection::Perspective ? Projection::Orthographic : Projection::Perspective;
+          break;
+        case 'b': cycle_backend(); break;
+        case 't': cycle_threads(); break;
+        case 'h':
+          hud_ = !hud_;
+          resize_ = true;
+          break;
+        case ' ': paused_ = !paused_; break;
+        case 'q': case 'Q': quit_ = true; break;
+        default: break;
+      }
+      break;
+  }
+  pitch_ = std::clamp(pitch_, -89.0f, 89.0f);
+  distance_ = std::clamp(distance_, kMinDistance, kMaxDistance);
+}
+
+void Demo::handle_input() {
+  if (!term_) return;
+  for (const InputEvent& e : term_->poll_input()) handle_event(e);
+  if (term_->needs_repaint()) invalidate_ = true;
+  if (term_->resized() && !fixed_size_) resize_ = true;
+}
+
+// Frame sizes from --size or the terminal: the image fills the screen, less a HUD row.
+// Only called while no frame is being presented.
+void Demo::resize_frames() {
+  const int px_per_row = glyph_ == Glyph::HalfBlock ? 2 : 1;
+  const int hud_px = hud_ ? px_per_row : 0;
+  int w = fixed_w_, h = fixed_h_;
+  if (!fixed_size_) {
+    std::optional<TerminalSize> ts = term_ ? term_->size() : Terminal::size_of(kOutFd);
+    const TerminalSize cells = ts.value_or(TerminalSize{kFallbackCols, kFallbackRows});
+    w = cells.cols;
+    h = std::max(1, cells.rows * px_per_row - hud_px);
+  }
+  for (FrameSlot& s : slots_) s.resize(w, h, hud_px);
+  last_presented_ = nullptr;
+  presenter_->invalidate();
+}
+
+void Demo::render_frame(FrameSlot& slot) {
+  const std::string& path = models_[std::size_t(model_)];
+  const int w = slot.fb.width(), h = slot.fb.height();
+  Scene scene = builder_.build_model(path, spin_deg_, w, h, projection_);
+  const float pixel_aspect = glyph_ == Glyph::HalfBlock ? 1.0f : 2.0f;  // a space cell is twice as tall as wide
+  scene.camera = orbit_camera(w, h, pixel_aspect, projection_, yaw_, pitch_, distance_);
+  const auto t0 = Clock::now();
+  renderer_->render(scene, settings_, slot.fb, &frame_stats_);
+  slot.compose();
+  last_render_ms_ = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  render_ms_total_ += last_render_ms_;
+}
+
+void Demo::draw_hud() {
+  if (!hud_) return;
+  const FrameStats& s = frame_stats_;
+  const int w = slots_[0].fb.width(), h = slots_[0].fb.height();
+  char line[512];
+  std::snprintf(line, sizeof line,
+                " %s | %.1f fps | %.2f ms render / %.2f ms present | tris %llu drawn %llu culled %llu clipped | %s | "
+                "%d threads | tile %d | %.1f KB/frame | %s | %s%s",
+                model_label(models_[std::size_t(model_)]).c_str(), hud_fps_, last_render_ms_, last_present_ms_,
+                (unsigned long long)s.drawn, (unsigned long long)(s.culled_instance + s.culled_backface + s.culled_outside),
+                (unsigned long long)s.clipped, backend_name(renderer_->backend()), renderer_->threads(),
+                renderer_->tile_size_for(w, h), double(last_bytes_) / 1024.0, look_name(settings_),
+                projection_ == Projection::Perspective ? "perspective" : "ortho", paused_ ? " | paused" : "");
+  presenter_->draw_text(0, 0, line, kHudFg, kHudBg);
+}
+
+// Presents the slot on a thread of its own while the caller renders the next frame. A frame that
+// must be delivered (the last one) is retried while the terminal is too busy to take it.
+void Demo::start_present(FrameSlot& slot, bool must_deliver) {
+  in_flight_ = true;
+  const ImageView view = slot.view();
+  last_presented_ = &slot;
+  presenting_ = std::thread([this, view, must_deliver] {
+    const auto t0 = Clock::now();
+    PresentResult r = presenter_->present(view, kOutFd);
+    while (must_deliver && r == PresentResult::Dropped && !quit_signalled()) {
+      pollfd pfd{kOutFd, POLLOUT, 0};
+      ::poll(&pfd, 1, 100);
+      r = presenter_->present(view, kOutFd);
+    }
+    while (must_deliver && r == PresentResult::Pending && !quit_signalled() && !presenter_->flush(kOutFd, 100)) {
+    }
+    outcome_ = {r, presenter_->last_errno(), std::chrono::duration<double, std::milli>(Clock::now() - t0).count()};
+  });
+}
+
+bool Demo::finish_present() {
+  if (presenting_.joinable()) presenting_.join();
+  if (!in_flight_) return !output_failed_;
+  in_flight_ = false;
+  last_present_ms_ = outcome_.ms;
+  present_ms_total_ += outcome_.ms;
+  if (outcome_.result == PresentResult::Dropped) last_presented_ = nullptr;
+  if (outcome_.result != PresentResult::Dropped) last_bytes_ = presenter_->last_stats().bytes_emitted;
+  if (outcome_.result == PresentResult::Error) {
+    last_presented_ = nullptr;
+    output_failed_ = true;
+    // A reader that went away (`| head -c 100`) ends the demo cleanly.
+    if (outcome_.err != EPIPE) output_error_ = std::string("writing to stdout: ") + std::strerror(outcome_.err);
+    return false;
+  }
+  return true;
+}
+
+void Demo::hold_last_frame() {
+  while (!quit_ && !quit_signalled()) {
+    pollfd pfd{kInFd, POLLIN, 0};
+    if (::poll(&pfd, 1, 200) > 0 && (pfd.revents & (POLLHUP | POLLERR | POLLNVAL)) && !(pfd.revents & POLLIN)) break;
+    if (!term_) break;
+    for (const InputEvent& e : term_->poll_input())
+      if (e.key == Key::Escape || (e.key == Key::Char && (e.ch == 'q' || e.ch == 'Q'))) quit_ = true;
+  }
+}
+
+void Demo::print_statistics(double seconds) const {
+  const PresentTotals& t = presenter_->totals();
+  const double n = frames_ > 0 ? double(frames_) : 1.0;
+  const double sent = t.frames > 0 ? double(t.frames) : 1.0;
+  std::fprintf(stderr,
+               "demo: %lld frames in %.2f s, %.1f fps, render %.3f ms/frame, present %.3f ms/frame, "
+               "%.0f bytes/frame, %.0f cells changed/frame, %lld dropped\n",
+               (long long)frames_, seconds, seconds > 0 ? double(frames_) / seconds : 0.0, render_ms_total_ / n,
+               present_ms_total_ / n, double(t.bytes_emitted) / sent, double(t.cells_changed) / sent,
+               (long long)t.frames_dropped);
+}
+
+int Demo::run() {
+  tty_ = Terminal::is_terminal(kOutFd);
+  if (!tty_ && o_.frames == 0) {
+    std::fprintf(stderr, "tilerast: error: stdout is not a terminal (use --frames N to run anyway, or tilerast render for PNG output)\n");
+    return 1;
+  }
+  ConsolePresenter::Options po;
+  const TerminalEnv env = detect_terminal_env();
+  if (o_.color == "auto") {
+    if (env.no_color || env.dumb) {
+      std::fprintf(stderr, "tilerast: error: %s, and the demo cannot show an image without colour (pass --color truecolor or --color 256 to override)\n",
+                   env.no_color ? "NO_COLOR is set" : "TERM is unset or dumb");
+      return 1;
+    }
+    po.color = auto_color_mode(env);
+  } else {
+    po.color = o_.color == "256" ? ColorMode::Palette256 : ColorMode::TrueColor;
+  }
+  glyph_ = o_.glyph == "space" ? Glyph::Space : Glyph::HalfBlock;
+  po.glyph = glyph_;
+  hud_ = o_.hud == "on";
+  if (!o_.size.empty()) {
+    parse_size(o_.size, fixed_w_, fixed_h_);
+    fixed_size_ = true;
+  }
+
+  models_ = o_.models;
+  if (models_.empty()) models_.assign(std::begin(kDefaultModels), std::end(kDefaultModels));
+  builder_.model(models_.front());  // a bad first model fails here, before the screen is taken
+  for (const std::string& w : builder_.warnings()) std::fprintf(stderr, "tilerast: warning: %s\n", w.c_str());
+  settings_ = o_.common.settings(ShadingMode::Phong);
+  projection_ = o_.common.projection_kind();
+  renderer_ = std::make_unique<Renderer>(o_.common.renderer_config());
+  const int cores = std::max(1u, std::thread::hardware_concurrency());
+  for (int t = 1; t < cores; t *= 2) thread_counts_.push_back(t);
+  thread_counts_.push_back(cores);
+  presenter_ = std::make_unique<ConsolePresenter>(po);
+
+  if (tty_) {
+    Terminal::Options to;
+    to.mouse = true;
+    to.graceful_quit = true;
+    term_ = std::make_unique<Terminal>(to);
+  } else {
+    std::signal(SIGPIPE, SIG_IGN);  // a vanished reader is EPIPE from write()
+  }
+
+  int status = 0;
+  std::string error;
+  const auto start = Clock::now();
+  double loop_seconds = 0.0;
+  try {
+    resize_frames();
+    const auto period = o_.fps > 0 ? std::chrono::nanoseconds(1'000'000'000LL / o_.fps) : std::chrono::nanoseconds(0);
+    auto deadline = Clock::now();
+    fps_window_start_ = Clock::now();
+    int cur = 0;
+    while (!quit_ && !quit_signalled() && (o_.frames == 0 || frames_ < o_.frames)) {
+      handle_input();
+      if (quit_ || quit_signalled()) break;
+      if (resize_ || invalidate_) {
+        if (!finish_present()) break;
+        if (resize_) resize_frames();
+        if (invalidate_) presenter_->invalidate();
+        resize_ = invalidate_ = false;
+      }
+      // The slot was presented two frames ago; that thread was joined before the last start.
+      render_frame(slots_[cur]);
+      if (!finish_present()) break;
+      const bool last = o_.frames > 0 && frames_ + 1 == o_.frames;
+      draw_hud();
+      start_present(slots_[cur], last);
+      ++frames_;
+      ++fps_window_frames_;
+      if (!paused_) spin_deg_ = (spin_deg_ + 1) % 360;
+      cur ^= 1;
+
+      const auto now = Clock::now();
+      const double window_s = std::chrono::duration<double>(now - fps_window_start_).count();
+      if (window_s >= 0.5) {
+        hud_fps_ = double(fps_window_frames_) / window_s;
+        fps_window_start_ = now;
+        fps_window_frames_ = 0;
+      }
+      if (period.count() > 0) {
+        deadline += period;
+        // After a stall, start over from now instead of rushing to catch up.
+        if (deadline < now - period) deadline = now;
+        std::this_thread::sleep_until(deadline);
+      }
+    }
+    loop_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    const bool delivered = finish_present() && !quit_signalled() && frames_ == o_.frames;
+    if (!o_.dump_last_frame.empty()) {
+      // Only the slot of a frame that was encoded holds what the terminal shows.
+      if (last_presented_) write_png(o_.dump_last_frame, last_presented_->view());
+      else if (output_error_.empty() && frames_ > 0) error = "the last frame was not shown; " + o_.dump_last_frame + " not written";
+    }
+    if (o_.hold && delivered) hold_last_frame();
+  } catch (const std::exception& e) {
+    if (presenting_.joinable()) presenting_.join();
+    error = e.what();
+  }
+  const bool signalled = quit_signalled();
+  if (term_) term_->restore();
+  if (!error.empty() || !output_error_.empty()) {
+    std::fprintf(stderr, "tilerast: error: %s\n", error.empty() ? output_error_.c_str() : error.c_str());
+    status = 1;
+  }
+  if (o_.frames > 0 || o_.common.verbose) print_statistics(loop_seconds);
+  if (signalled && status == 0) {
+    std::fprintf(stderr, "tilerast: stopped by a signal\n");
+    status = 1;
+  }
+  return status;
+}
+
+}  // namespace
+
+Command add_demo_command(CLI::App& app) {
+  auto o = std::make_shared<DemoOptions>();
+  CLI::App* cmd = app.add_subcommand("demo", "Show models turning in the terminal (keys: arrows/WASD orbit, +/- zoom, "
+                                             "n/p model, m shading, o projection, b backend, t threads, h HUD, "
+                                             "space pause, q quit)");
+  cmd->add_option("models", o->models, "OBJ files to show (default: every model in the assets directory)");
+  cmd->add_option("--fps", o->fps, "Frame rate cap (0 = as fast as the terminal takes frames)")->check(CLI::Range(0, 1000));
+  cmd->add_option("--frames", o->frames, "Quit after N frames and print statistics to stderr")->check(CLI::Range(1, 100000000));
+  cmd->add_option("--hud", o->hud, "Status line on the top row: on or off")->check(CLI::IsMember({"on", "off"}));
+  cmd->add_option("--dump-last-frame", o->dump_last_frame, "Write the pixels of the last presented frame to this PNG");
+  cmd->add_flag("--hold", o->hold, "Keep the last frame on screen until q, Esc or a signal");
+  cmd->add_option("--color", o->color, "truecolor, 256 or auto (from COLORTERM and TERM)")
+      ->check(CLI::IsMember({"truecolor", "256", "auto"}));
+  cmd->add_option("--glyph", o->glyph, "halfblock (2 pixels per cell) or space (1 pixel per cell)")
+      ->check(CLI::IsMember({"halfblock", "space"}));
+  cmd->add_option("--size", o->size, "Fixed frame size WxH in pixels instead of following the terminal");
+  o->common.add_to(*cmd);
+  return [o] { return Demo(*o).run(); };
+}
+
+}  // namespace tr::cli
