@@ -313,8 +313,10 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
     std::iota(tile_order.begin(), tile_order.end(), 0u);
     std::stable_sort(tile_order.begin(), tile_order.end(), [&](uint32_t a, uint32_t b) { return tile_weight[a] > tile_weight[b]; });
     tile_counters.assign(tiles, RasterCounters{});
-    const RasterTarget target{fb.color_row(0), fb.depth_row(0), fb.overdraw_row(0), fb.stride()};
+    const RasterTarget target{fb.renderer_color(), fb.renderer_depth(), fb.renderer_overdraw(), fb.stride()};
+    std::vector<uint8_t>& clean = fb.clean_tiles(grid.tile_size, tiles, scene.clear_color);
     auto do_tile = [&](int t) {
+      if (tile_weight[t] == 0 && clean[t]) return;  // already exactly the clear state
       std::vector<BinRange>& ranges = tile_ranges.local();
       ranges.clear();
       for (std::size_t c = 0; c < chunks.size(); ++c) {
@@ -323,6 +325,7 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
       }
       TileWork work{target, grid.rect(t), draws.data(), ranges.data(), static_cast<int>(ranges.size()), scene.clear_color, true};
       raster(work, tile_counters[t]);
+      clean[t] = ranges.empty();
     };
     if (parallel) {
       tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1),

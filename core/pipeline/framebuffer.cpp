@@ -13,6 +13,7 @@ void Framebuffer::resize(int width, int height) {
                                 std::to_string(kMaxFrameSide));
   }
   if (width == width_ && height == height_) return;
+  forget_clean_tiles();
   bool had_overdraw = overdraw_enabled();
   width_ = width;
   height_ = height;
@@ -24,14 +25,31 @@ void Framebuffer::resize(int width, int height) {
 }
 
 void Framebuffer::enable_overdraw(bool on) {
+  forget_clean_tiles();
   overdraw_.resize(on ? static_cast<std::size_t>(stride_) * height_ : 0);
 }
 
 void Framebuffer::clear(uint32_t color, float depth) {
+  forget_clean_tiles();
   std::size_t n = static_cast<std::size_t>(stride_) * height_;
   std::fill_n(color_.data(), n, color);
   std::fill_n(depth_.data(), n, depth);
   if (overdraw_enabled()) std::fill_n(overdraw_.data(), n, 0u);
+}
+
+}  // namespace tr
+
+namespace tr {
+
+std::vector<uint8_t>& Framebuffer::clean_tiles(int tile_size, int tile_count, uint32_t clear_color) {
+  if (!clean_valid_ || tile_size != clean_tile_size_ || clear_color != clean_color_ ||
+      clean_.size() != static_cast<std::size_t>(tile_count)) {
+    clean_.assign(static_cast<std::size_t>(tile_count), 0);
+    clean_tile_size_ = tile_size;
+    clean_color_ = clear_color;
+  }
+  clean_valid_ = true;
+  return clean_;
 }
 
 }  // namespace tr

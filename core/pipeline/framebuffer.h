@@ -1,6 +1,7 @@
 #pragma once
 // The render target: RGBA8 colour and float depth, rows padded to whole SIMD groups.
 #include <cstdint>
+#include <vector>
 
 #include "util/aligned_buffer.h"
 
@@ -40,9 +41,17 @@ class Framebuffer {
   int height() const { return height_; }
   int stride() const { return stride_; }  // in pixels
 
-  uint32_t* color_row(int y) { return color_.data() + static_cast<std::size_t>(y) * stride_; }
+  // Mutable access forgets which tiles are known to be clear (see clean_tiles), since the caller may
+  // write anything; reading through the const accessors does not.
+  uint32_t* color_row(int y) {
+    forget_clean_tiles();
+    return color_.data() + static_cast<std::size_t>(y) * stride_;
+  }
   const uint32_t* color_row(int y) const { return color_.data() + static_cast<std::size_t>(y) * stride_; }
-  float* depth_row(int y) { return depth_.data() + static_cast<std::size_t>(y) * stride_; }
+  float* depth_row(int y) {
+    forget_clean_tiles();
+    return depth_.data() + static_cast<std::size_t>(y) * stride_;
+  }
   const float* depth_row(int y) const { return depth_.data() + static_cast<std::size_t>(y) * stride_; }
   ImageView view() const { return {color_.data(), width_, height_, stride_}; }
   uint32_t pixel(int x, int y) const { return color_row(y)[x]; }
@@ -53,6 +62,7 @@ class Framebuffer {
   void enable_overdraw(bool on);
   bool overdraw_enabled() const { return overdraw_.size() != 0; }
   uint32_t* overdraw_row(int y) {
+    forget_clean_tiles();
     return overdraw_enabled() ? overdraw_.data() + static_cast<std::size_t>(y) * stride_ : nullptr;
   }
   uint32_t overdraw(int x, int y) const { return overdraw_[static_cast<std::size_t>(y) * stride_ + x]; }
@@ -60,11 +70,26 @@ class Framebuffer {
   // Whole-frame clear (the tiled renderer clears per tile instead; this is for tools and tests).
   void clear(uint32_t color, float depth = 0.0f);
 
+  // For the renderer. A tile that no triangle touched in the last frame holds exactly the clear
+  // state (colour, depth 0, overdraw 0); if no triangle touches it this frame either, rewriting it
+  // would only cost memory bandwidth (a 1080p frame is 16 MiB of colour and depth). clean_tiles
+  // returns one flag per tile for this tile size and clear colour, all false when either changed
+  // or the buffers were written through anything but the renderer's own pointers below.
+  std::vector<uint8_t>& clean_tiles(int tile_size, int tile_count, uint32_t clear_color);
+  void forget_clean_tiles() { clean_valid_ = false; }
+  uint32_t* renderer_color() { return color_.data(); }
+  float* renderer_depth() { return depth_.data(); }
+  uint32_t* renderer_overdraw() { return overdraw_enabled() ? overdraw_.data() : nullptr; }
+
  private:
   int width_ = 0, height_ = 0, stride_ = 0;
   AlignedBuffer<uint32_t> color_;
   AlignedBuffer<float> depth_;
   AlignedBuffer<uint32_t> overdraw_;
+  std::vector<uint8_t> clean_;
+  bool clean_valid_ = false;
+  int clean_tile_size_ = 0;
+  uint32_t clean_color_ = 0;
 };
 
 }  // namespace tr
