@@ -311,7 +311,10 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
       for (int t = 0; t < tiles; ++t) tile_weight[t] += bins[c].count(t);
     tile_order.resize(tiles);
     std::iota(tile_order.begin(), tile_order.end(), 0u);
-    std::stable_sort(tile_order.begin(), tile_order.end(), [&](uint32_t a, uint32_t b) { return tile_weight[a] > tile_weight[b]; });
+    // (std::sort with the index as tie-break: a strict total order, and no temporary buffer.)
+    std::sort(tile_order.begin(), tile_order.end(), [&](uint32_t a, uint32_t b) {
+      return tile_weight[a] != tile_weight[b] ? tile_weight[a] > tile_weight[b] : a < b;
+    });
     tile_counters.assign(tiles, RasterCounters{});
     const RasterTarget target{fb.renderer_color(), fb.renderer_depth(), fb.renderer_overdraw(), fb.stride()};
     std::vector<uint8_t>& clean = fb.clean_tiles(grid.tile_size, tiles, scene.clear_color);

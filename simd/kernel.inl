@@ -41,6 +41,36 @@ static inline vi sample_nearest(const DrawState& ds, vf u, vf v, vm active) {
   return gather_i(ds.texels, vi_add(vi_mullo(row, vi_set1(ds.tex_w)), tx), active);
 }
 
+// ref::sample_bilinear(): four fetches, rows then columns, each lerp a + (b - a) * t.
+static inline void sample_bilinear(const DrawState& ds, vf u, vf v, vm active, vf base[3]) {
+  const vf su = vf_sub(vf_mul(vf_sub(u, vf_floor(u)), vf_set1(ds.tex_wf)), vf_set1(0.5f));
+  const vf sv = vf_sub(vf_mul(vf_sub(v, vf_floor(v)), vf_set1(ds.tex_hf)), vf_set1(0.5f));
+  const vf fu = vf_floor(su), fv = vf_floor(sv);
+  const vf au = vf_sub(su, fu), av = vf_sub(sv, fv);
+  auto wrap = [](vi i, int32_t n, vi& i0, vi& i1) {
+    const vi last = vi_set1(n - 1);
+    i0 = vi_min(blend_i(m_lt_i(i, vi_set1(0)), i, last), last);
+    i1 = vi_add(i0, vi_set1(1));
+    i1 = blend_i(m_lt_i(last, i1), i1, vi_set1(0));
+  };
+  vi x0, x1, y0, y1;
+  wrap(vi_cvtt(fu), ds.tex_w, x0, x1);
+  wrap(vi_cvtt(fv), ds.tex_h, y0, y1);
+  const vi w = vi_set1(ds.tex_w), top_row = vi_set1(ds.tex_h - 1);
+  const vi r0 = vi_mullo(vi_sub(top_row, y0), w), r1 = vi_mullo(vi_sub(top_row, y1), w);
+  const vi t00 = gather_i(ds.texels, vi_add(r0, x0), active), t10 = gather_i(ds.texels, vi_add(r0, x1), active);
+  const vi t01 = gather_i(ds.texels, vi_add(r1, x0), active), t11 = gather_i(ds.texels, vi_add(r1, x1), active);
+  for (int c = 0; c < 3; ++c) {
+    auto channel = [c](vi t) {
+      const vi b = c == 0 ? vi_and(t, vi_set1(0xff)) : c == 1 ? vi_and(vi_srl<8>(t), vi_set1(0xff)) : vi_and(vi_srl<16>(t), vi_set1(0xff));
+      return vf_from_vi(b);
+    };
+    const vf c00 = channel(t00), c10 = channel(t10), c01 = channel(t01), c11 = channel(t11);
+    const vf top = vf_add(c00, vf_mul(vf_sub(c10, c00), au)), bottom = vf_add(c01, vf_mul(vf_sub(c11, c01), au));
+    base[c] = vf_mul(vf_add(top, vf_mul(vf_sub(bottom, top), av)), vf_set1(kInv255));
+  }
+}
+
 // max(0, (n . l) * inv_len) with l a broadcast unit vector, as ref::lambert().
 static inline vf lambert(const vf n[3], vf lx, vf ly, vf lz, vf inv_len) {
   const vf d = vf_add(vf_add(vf_mul(n[0], lx), vf_mul(n[1], ly)), vf_mul(n[2], lz));
@@ -68,7 +98,7 @@ static inline void light_factor(const DrawState& ds, const vf n[3], const vf p[3
   }
 }
 
-template <ShadingMode Mode, bool Textured, bool Perspective, bool PointLights>
+template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 struct Fragments {
   // Colours of kLanes fragments; rows[] holds each plane evaluated at this row.
   static inline vi shade(const DrawState& ds, const Plane* pl, const float* rows, vf fx, vf z, vm active) {
@@ -79,12 +109,19 @@ struct Fragments {
     };
     const vi opaque = vi_set1(static_cast<int32_t>(0xff000000u));
     vf base[3];
-    if constexpr (Textured) {
+    if constexpr (Tex == TexFilter::Nearest) {
       const vi texel = sample_nearest(ds, attr(ds.uv_plane), attr(ds.uv_plane + 1), active);
       if constexpr (Mode == ShadingMode::Unlit) return vi_or(texel, opaque);
       base[0] = channel_of(texel, 0);
       base[1] = channel_of(texel, 8);
       base[2] = channel_of(texel, 16);
+    } else if constexpr (Tex == TexFilter::Bilinear) {
+      sample_bilinear(ds, attr(ds.uv_plane), attr(ds.uv_plane + 1), active, base);
+      if constexpr (Mode == ShadingMode::Unlit) {
+        const vf one = vf_set1(1.0f);
+        return vi_or(vi_or(channel_byte(base[0], one), vi_sll<8>(channel_byte(base[1], one))),
+                     vi_or(vi_sll<16>(channel_byte(base[2], one)), opaque));
+      }
     } else {
       if constexpr (Mode == ShadingMode::Unlit) return vi_set1(static_cast<int32_t>(ds.base_packed));
       for (int c = 0; c < 3; ++c) base[c] = vf_set1(ds.base[c]);
@@ -111,10 +148,10 @@ struct Fragments {
   }
 };
 
-template <ShadingMode Mode, bool Textured, bool Perspective, bool PointLights>
+template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTarget& rt, const TileRect& rect,
                    bool full_tile, RasterCounters& counters) {
-  using F = Fragments<Mode, Textured, Perspective, PointLights>;
+  using F = Fragments<Mode, Tex, Perspective, PointLights>;
   const int y_begin = imax(t.by0, rect.y0), y_end = imin(t.by1, rect.y1);
   const int x_lo = imax(t.bx0, rect.x0), x_hi = imin(t.bx1, rect.x1);
   if (y_begin >= y_end || x_lo >= x_hi) return;
@@ -165,16 +202,21 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
 using DrawFn = void (*)(const ScreenTriangle&, const DrawState&, const RasterTarget&, const TileRect&, bool,
                         RasterCounters&);
 
-template <ShadingMode Mode, bool Textured>
+template <ShadingMode Mode, TexFilter Tex>
 DrawFn pick_projection(const DrawState& ds) {
   const bool points = Mode == ShadingMode::Phong && ds.point_count > 0;
-  if (ds.perspective) return points ? draw_triangle<Mode, Textured, true, true> : draw_triangle<Mode, Textured, true, false>;
-  return points ? draw_triangle<Mode, Textured, false, true> : draw_triangle<Mode, Textured, false, false>;
+  if (ds.perspective) return points ? draw_triangle<Mode, Tex, true, true> : draw_triangle<Mode, Tex, true, false>;
+  return points ? draw_triangle<Mode, Tex, false, true> : draw_triangle<Mode, Tex, false, false>;
 }
 
 template <ShadingMode Mode>
 DrawFn pick_texture(const DrawState& ds) {
-  return ds.textured ? pick_projection<Mode, true>(ds) : pick_projection<Mode, false>(ds);
+  switch (ds.filter()) {
+    case TexFilter::Nearest: return pick_projection<Mode, TexFilter::Nearest>(ds);
+    case TexFilter::Bilinear: return pick_projection<Mode, TexFilter::Bilinear>(ds);
+    case TexFilter::None: break;
+  }
+  return pick_projection<Mode, TexFilter::None>(ds);
 }
 
 DrawFn pick_draw(const DrawState& ds) {

@@ -7,6 +7,9 @@ namespace tr {
 
 enum class ShadingMode : uint8_t { Unlit, Flat, Gouraud, Phong };
 
+// How a draw fetches its base colour (a compile-time parameter of the pixel loops).
+enum class TexFilter : uint8_t { None, Nearest, Bilinear };
+
 inline constexpr int kMaxLights = 8;  // of each kind; more are refused when the frame is prepared
 
 struct DrawState {
@@ -14,6 +17,8 @@ struct DrawState {
   bool textured = false;
   bool perspective = true;     // attribute planes hold a/w and need the per-pixel 1/(1/w)
   bool bilinear = false;       // texture filter (nearest otherwise)
+
+  TexFilter filter() const { return !textured ? TexFilter::None : bilinear ? TexFilter::Bilinear : TexFilter::Nearest; }
 
   // Texture (textured draws): texels RGBA8, row 0 = top of the image; v = 0 samples the bottom row.
   const uint32_t* texels = nullptr;

@@ -13,7 +13,7 @@ namespace {
 using ref::channel_byte;
 using ref::kInv255;
 
-template <ShadingMode Mode, bool Textured, bool Perspective, bool PointLights>
+template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 struct Fragment {
   // Shades the fragment at (x, y) whose depth-plane value is z; `rows` holds the attribute planes
   // already evaluated at this row (plane_row), `pl` the planes.
@@ -24,14 +24,17 @@ struct Fragment {
       return Perspective ? a * recip : a;
     };
     float base[3];
-    uint32_t texel = 0;
-    if constexpr (Textured) {
-      const float u = attr(ds.uv_plane), v = attr(ds.uv_plane + 1);
-      texel = ref::sample_nearest(ds, u, v);
+    if constexpr (Tex == TexFilter::Nearest) {
+      const uint32_t texel = ref::sample_nearest(ds, attr(ds.uv_plane), attr(ds.uv_plane + 1));
       if constexpr (Mode == ShadingMode::Unlit) return texel | 0xff000000u;
       base[0] = static_cast<float>(texel & 0xff) * kInv255;
       base[1] = static_cast<float>((texel >> 8) & 0xff) * kInv255;
       base[2] = static_cast<float>((texel >> 16) & 0xff) * kInv255;
+    } else if constexpr (Tex == TexFilter::Bilinear) {
+      ref::sample_bilinear(ds, attr(ds.uv_plane), attr(ds.uv_plane + 1), base);
+      if constexpr (Mode == ShadingMode::Unlit) {  // the filtered colour itself, rounded
+        return channel_byte(base[0], 1.0f) | (channel_byte(base[1], 1.0f) << 8) | (channel_byte(base[2], 1.0f) << 16) | 0xff000000u;
+      }
     } else {
       if constexpr (Mode == ShadingMode::Unlit) return ds.base_packed;
       base[0] = ds.base[0];
@@ -65,10 +68,10 @@ struct Fragment {
   }
 };
 
-template <ShadingMode Mode, bool Textured, bool Perspective, bool PointLights>
+template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTarget& rt, const TileRect& rect,
                    bool full_tile, RasterCounters& counters) {
-  using F = Fragment<Mode, Textured, Perspective, PointLights>;
+  using F = Fragment<Mode, Tex, Perspective, PointLights>;
   const int y_begin = std::max<int>(t.by0, rect.y0), y_end = std::min<int>(t.by1, rect.y1);
   const int x_lo = std::max<int>(t.bx0, rect.x0), x_hi = std::min<int>(t.bx1, rect.x1);
   if (y_begin >= y_end || x_lo >= x_hi) return;
@@ -107,16 +110,21 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
 using DrawFn = void (*)(const ScreenTriangle&, const DrawState&, const RasterTarget&, const TileRect&, bool,
                         RasterCounters&);
 
-template <ShadingMode Mode, bool Textured>
+template <ShadingMode Mode, TexFilter Tex>
 DrawFn pick_projection(const DrawState& ds) {
   const bool points = Mode == ShadingMode::Phong && ds.point_count > 0;
-  if (ds.perspective) return points ? draw_triangle<Mode, Textured, true, true> : draw_triangle<Mode, Textured, true, false>;
-  return points ? draw_triangle<Mode, Textured, false, true> : draw_triangle<Mode, Textured, false, false>;
+  if (ds.perspective) return points ? draw_triangle<Mode, Tex, true, true> : draw_triangle<Mode, Tex, true, false>;
+  return points ? draw_triangle<Mode, Tex, false, true> : draw_triangle<Mode, Tex, false, false>;
 }
 
 template <ShadingMode Mode>
 DrawFn pick_texture(const DrawState& ds) {
-  return ds.textured ? pick_projection<Mode, true>(ds) : pick_projection<Mode, false>(ds);
+  switch (ds.filter()) {
+    case TexFilter::Nearest: return pick_projection<Mode, TexFilter::Nearest>(ds);
+    case TexFilter::Bilinear: return pick_projection<Mode, TexFilter::Bilinear>(ds);
+    case TexFilter::None: break;
+  }
+  return pick_projection<Mode, TexFilter::None>(ds);
 }
 
 DrawFn pick_draw(const DrawState& ds) {

@@ -33,6 +33,30 @@ inline uint32_t sample_nearest(const DrawState& ds, float u, float v) {
 
 inline constexpr float kInv255 = 1.0f / 255.0f;
 
+// Bilinear with repeat wrap, texel centres at (i + 0.5) / size: the base colour in [0, 1].
+// Each lerp is a + (b - a) * t; rows first, then columns.
+inline void sample_bilinear(const DrawState& ds, float u, float v, float base[3]) {
+  const float su = (u - std::floor(u)) * ds.tex_wf - 0.5f, sv = (v - std::floor(v)) * ds.tex_hf - 0.5f;
+  const float fu = std::floor(su), fv = std::floor(sv);
+  const float au = su - fu, av = sv - fv;
+  auto wrap = [](int32_t i, int32_t n, int32_t& i0, int32_t& i1) {
+    i0 = i < 0 ? n - 1 : (i > n - 1 ? n - 1 : i);  // -1 (and NaN's INT32_MIN) wraps to the last texel
+    i1 = i0 + 1 > n - 1 ? 0 : i0 + 1;
+  };
+  int32_t x0, x1, y0, y1;
+  wrap(cvtt(fu), ds.tex_w, x0, x1);
+  wrap(cvtt(fv), ds.tex_h, y0, y1);
+  const std::size_t r0 = static_cast<std::size_t>(ds.tex_h - 1 - y0) * ds.tex_w, r1 = static_cast<std::size_t>(ds.tex_h - 1 - y1) * ds.tex_w;
+  const uint32_t t00 = ds.texels[r0 + x0], t10 = ds.texels[r0 + x1], t01 = ds.texels[r1 + x0], t11 = ds.texels[r1 + x1];
+  for (int c = 0; c < 3; ++c) {
+    const int sh = 8 * c;
+    const float c00 = static_cast<float>((t00 >> sh) & 0xff), c10 = static_cast<float>((t10 >> sh) & 0xff);
+    const float c01 = static_cast<float>((t01 >> sh) & 0xff), c11 = static_cast<float>((t11 >> sh) & 0xff);
+    const float top = c00 + (c10 - c00) * au, bottom = c01 + (c11 - c01) * au;
+    base[c] = (top + (bottom - top) * av) * kInv255;
+  }
+}
+
 // One channel: base * k, clamped, to 0..255 rounded to nearest.
 inline uint32_t channel_byte(float base, float k) { return static_cast<uint32_t>(cvtt(clamp01(base * k) * 255.0f + 0.5f)); }
 
