@@ -315,6 +315,29 @@ TEST(PipelineClipping, HugeTrianglesCoverTheFrameExactlyOnce) {
   }
 }
 
+// Facing of clipped triangles comes from clip space; it must agree with the screen-space rule used
+// for unclipped ones (counter-clockwise in the image is front).
+TEST(PipelineClipping, ClippedTrianglesAreCulledByTheirImageWinding) {
+  const Camera cam = origin_camera(90.0f, 64.0f / 48.0f);
+  const std::vector<std::vector<glm::vec3>> ccw = {
+      {{-3000, -3000, -1}, {3000, -3000, -1}, {0, 3000, -1}},  // guard band
+      {{-1, -1, -2}, {1, -1, -2}, {0, 1, 1}},                  // near plane
+      {{-1, -1, -2}, {1, -1, -2}, {0, 1, -2}},                 // not clipped
+  };
+  for (std::size_t k = 0; k < ccw.size(); ++k) {
+    for (bool reverse : {false, true}) {
+      const Model m = test::make_model(ccw[k], reverse ? std::vector<uint32_t>{0, 2, 1} : std::vector<uint32_t>{0, 1, 2});
+      for (CullMode cull : {CullMode::Back, CullMode::Front}) {
+        Framebuffer fb(64, 48);
+        const FrameStats st = render(scene_of(m, cam), settings(ShadingMode::Unlit, cull), fb);
+        const bool want = (cull == CullMode::Back) != reverse;
+        EXPECT_EQ(st.drawn, want ? 1u : 0u) << "case " << k << " reversed " << reverse << " cull " << int(cull);
+        EXPECT_EQ(st.culled_backface, want ? 0u : 1u) << "case " << k << " reversed " << reverse << " cull " << int(cull);
+      }
+    }
+  }
+}
+
 TEST(PipelineClipping, NaNAndInfVerticesAreDroppedAndCounted) {
   const Camera cam = origin_camera();
   const float nan = std::nanf(""), inf = INFINITY;
@@ -671,6 +694,18 @@ TEST(PipelineCanonicalScenes, Quads64TexelsFollowTheAnalyticUV) {
   // SCENES.md: UV (0, 0) falls on a dark square; the image's bottom left shows the same square.
   EXPECT_TRUE(checker_dark(0.0, 0.0));
   EXPECT_EQ(fb.pixel(0, 269), checker_dark((-half_w + 1.6) / 3.2, (-half_h + 0.9) / 1.8) ? dark : light);
+}
+
+TEST(PipelineCanonicalScenes, SameBytesForAnyThreadCountAndTileSize) {
+  const Scene scene = builder().build(*find_scene("spot-console"), 45);
+  Framebuffer ref(240, 134);
+  render(scene, settings(ShadingMode::Phong, CullMode::Back), ref, 1, 16);
+  for (auto [threads, tile] : {std::pair{2, 32}, {2, 64}, {3, 128}, {1, 0}}) {
+    Framebuffer fb(240, 134);
+    render(scene, settings(ShadingMode::Phong, CullMode::Back), fb, threads, tile);
+    std::string where;
+    EXPECT_TRUE(test::same_buffers(ref, fb, &where)) << threads << " threads, tile " << tile << ": " << where;
+  }
 }
 
 TEST(PipelineCanonicalScenes, AllFiveRenderWithPlausibleStats) {

@@ -1,0 +1,175 @@
+// The `tilerast` program: exit codes, one-line error messages, and the render command's outputs.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code = -1;
+  std::string out;  // stdout and stderr together
+};
+
+// Runs the built binary with `args` (a shell fragment), capturing its output.
+Result run(const std::string& args) {
+  const std::string cmd = std::string("'") + TILERAST_BINARY + "' " + args + " 2>&1";
+  Result r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  std::size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+// A per-test scratch directory.
+class TempDir {
+ public:
+  TempDir() {
+    static std::atomic<int> counter{0};
+    path_ = fs::temp_directory_path() / ("tilerast_cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    fs::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  std::string file(const std::string& name) const { return (path_ / name).string(); }
+  std::string write(const std::string& name, const std::string& content) const {
+    std::ofstream(file(name), std::ios::binary) << content;
+    return file(name);
+  }
+
+ private:
+  fs::path path_;
+};
+
+// Exactly one line of output, `tilerast: error: ...`, containing `what`, and a non-zero exit.
+void expect_error(const Result& r, const std::string& what) {
+  EXPECT_NE(r.code, 0) << r.out;
+  EXPECT_EQ(r.out.rfind("tilerast: error: ", 0), 0u) << r.out;
+  EXPECT_NE(r.out.find(what), std::string::npos) << "expected '" << what << "' in: " << r.out;
+  ASSERT_FALSE(r.out.empty());
+  EXPECT_EQ(r.out.find('\n'), r.out.size() - 1) << "more than one line: " << r.out;
+}
+
+// Width and height from a PNG's IHDR chunk; false when the file is not a PNG.
+bool png_size(const std::string& path, uint32_t& w, uint32_t& h) {
+  std::ifstream f(path, std::ios::binary);
+  unsigned char b[24];
+  if (!f.read(reinterpret_cast<char*>(b), 24)) return false;
+  static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  for (int i = 0; i < 8; ++i)
+    if (b[i] != sig[i]) return false;
+  if (std::string(reinterpret_cast<char*>(b + 12), 4) != "IHDR") return false;
+  w = (uint32_t(b[16]) << 24) | (uint32_t(b[17]) << 16) | (uint32_t(b[18]) << 8) | b[19];
+  h = (uint32_t(b[20]) << 24) | (uint32_t(b[21]) << 16) | (uint32_t(b[22]) << 8) | b[23];
+  return true;
+}
+
+TEST(Cli, RenderNeedsExactlyOneOfSceneOrModel) {
+  expect_error(run("render"), "--scene or --model");
+  expect_error(run("render --scene spot-console --model x.obj"), "--scene or --model");
+}
+
+TEST(Cli, UnknownSceneListsTheKnownOnes) {
+  const Result r = run("render --scene no-such-scene --out /dev/null");
+  expect_error(r, "unknown scene 'no-such-scene'");
+  EXPECT_NE(r.out.find("spot-console"), std::string::npos) << r.out;
+}
+
+TEST(Cli, MissingAndMalformedModels) {
+  TempDir dir;
+  const std::string missing = dir.file("missing.obj");
+  expect_error(run("render --model '" + missing + "' --out '" + dir.file("a.png") + "'"), missing);
+  const std::string bad = dir.write("bad.obj", "v 0 0 0\nv 1 0 0\nf 1 2 7\n");
+  expect_error(run("render --model '" + bad + "' --out '" + dir.file("b.png") + "'"), bad);
+  const std::string nan = dir.write("nan.obj", "v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n");
+  expect_error(run("render --model '" + nan + "' --out '" + dir.file("c.png") + "'"), nan);
+  EXPECT_FALSE(fs::exists(dir.file("a.png")));
+  EXPECT_FALSE(fs::exists(dir.file("b.png")));
+}
+
+TEST(Cli, BadSizes) {
+  TempDir dir;
+  const std::string out = " --out '" + dir.file("x.png") + "'";
+  expect_error(run("render --scene spot-console --size 0x0" + out), "--size");
+  expect_error(run("render --scene spot-console --size 99999x10" + out), "--size");
+  expect_error(run("render --scene spot-console --size abc" + out), "expected WxH");
+  expect_error(run("render --scene spot-console --size 10x10x" + out), "--size");
+  EXPECT_FALSE(fs::exists(dir.file("x.png")));
+}
+
+TEST(Cli, UnknownOptionAndBackend) {
+  expect_error(run("render --scene spot-console --no-such-option"), "no-such-option");
+  expect_error(run("render --scene spot-console --backend bogus"), "bogus");
+  // CLI11 reports an unknown first word as a missing subcommand (it does not echo the word).
+  expect_error(run("no-such-command"), "subcommand");
+  TempDir dir;
+  const Result r = run("render --scene spot-console --backend scalar --out '" + dir.file("s.png") + "'");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("scalar"), std::string::npos) << r.out;
+}
+
+TEST(Cli, RenderSpotConsoleWritesA240x134Png) {
+  TempDir dir;
+  const std::string png = dir.file("x.png");
+  const Result r = run("render --scene spot-console --out '" + png + "'");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("wrote " + png + " (240x134"), std::string::npos) << r.out;
+  uint32_t w = 0, h = 0;
+  ASSERT_TRUE(png_size(png, w, h));
+  EXPECT_EQ(w, 240u);
+  EXPECT_EQ(h, 134u);
+  // --size overrides the scene's size.
+  const std::string small = dir.file("small.png");
+  ASSERT_EQ(run("render --scene spot-console --size 64x48 --out '" + small + "'").code, 0);
+  ASSERT_TRUE(png_size(small, w, h));
+  EXPECT_EQ(w, 64u);
+  EXPECT_EQ(h, 48u);
+}
+
+TEST(Cli, DepthAndOverdrawViews) {
+  TempDir dir;
+  uint32_t w = 0, h = 0;
+  const std::string depth = dir.file("depth.png");
+  const Result d = run("render --scene spot-console --view depth --out '" + depth + "'");
+  ASSERT_EQ(d.code, 0) << d.out;
+  ASSERT_TRUE(png_size(depth, w, h));
+  EXPECT_EQ(w, 240u);
+  const std::string over = dir.file("over.png");
+  const Result o = run("render --scene spot-console --view overdraw --out '" + over + "'");
+  ASSERT_EQ(o.code, 0) << o.out;
+  ASSERT_TRUE(png_size(over, w, h));
+  EXPECT_EQ(o.out.rfind("overdraw: ", 0), 0u) << o.out;
+  EXPECT_NE(o.out.find("per covered pixel"), std::string::npos) << o.out;
+  expect_error(run("render --scene spot-console --view nope --out '" + dir.file("n.png") + "'"), "--view");
+}
+
+TEST(Cli, FramesPrintsOneTimingLine) {
+  const Result r = run("render --scene spot-console --frames 3");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(r.out.find('\n'), r.out.size() - 1) << r.out;
+  for (const char* word : {"3 frames", "median", "min", "max", "ms"}) EXPECT_NE(r.out.find(word), std::string::npos) << word << ": " << r.out;
+}
+
+TEST(Cli, InfoDescribesTheCpu) {
+  const Result r = run("info");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("scalar"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("tile size"), std::string::npos) << r.out;
+}
+
+}  // namespace
