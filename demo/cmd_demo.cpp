@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -293,14 +294,16 @@ void Demo::draw_hud() {
   const FrameStats& s = frame_stats_;
   const int w = slots_[0].fb.width(), h = slots_[0].fb.height();
   char line[512];
+  // Most telling first, since a narrow terminal clips the end.
   std::snprintf(line, sizeof line,
-                " %s | %.1f fps | %.2f ms render / %.2f ms present | tris %llu drawn %llu culled %llu clipped | %s | "
-                "%d threads | tile %d | %.1f KB/frame | %s | %s%s",
+                " %s | %.0f fps | %.2f ms render, %.2f ms present | %s %s | %s x%d tile %d | %.1f KB/frame | "
+                "tris %llu drawn %llu culled %llu clipped%s",
                 model_label(models_[std::size_t(model_)]).c_str(), hud_fps_, last_render_ms_, last_present_ms_,
-                (unsigned long long)s.drawn, (unsigned long long)(s.culled_instance + s.culled_backface + s.culled_outside),
-                (unsigned long long)s.clipped, backend_name(renderer_->backend()), renderer_->threads(),
-                renderer_->tile_size_for(w, h), double(last_bytes_) / 1024.0, look_name(settings_),
-                projection_ == Projection::Perspective ? "perspective" : "ortho", paused_ ? " | paused" : "");
+                look_name(settings_), projection_ == Projection::Perspective ? "persp" : "ortho",
+                backend_name(renderer_->backend()), renderer_->threads(), renderer_->tile_size_for(w, h),
+                double(last_bytes_) / 1024.0, (unsigned long long)s.drawn,
+                (unsigned long long)(s.culled_instance + s.culled_backface + s.culled_outside),
+                (unsigned long long)s.clipped, paused_ ? " | paused" : "");
   presenter_->draw_text(0, 0, line, kHudFg, kHudBg);
 }
 
@@ -357,9 +360,10 @@ void Demo::print_statistics(double seconds) const {
   const double n = frames_ > 0 ? double(frames_) : 1.0;
   const double sent = t.frames > 0 ? double(t.frames) : 1.0;
   std::fprintf(stderr,
-               "demo: %lld frames in %.2f s, %.1f fps, render %.3f ms/frame, present %.3f ms/frame, "
+               "demo: %lld frames in %.2f s, %.1f fps (%lld shown, %.1f fps), render %.3f ms/frame, present %.3f ms/frame, "
                "%.0f bytes/frame, %.0f cells changed/frame, %lld dropped\n",
-               (long long)frames_, seconds, seconds > 0 ? double(frames_) / seconds : 0.0, render_ms_total_ / n,
+               (long long)frames_, seconds, seconds > 0 ? double(frames_) / seconds : 0.0, (long long)t.frames,
+               seconds > 0 ? double(t.frames) / seconds : 0.0, render_ms_total_ / n,
                present_ms_total_ / n, double(t.bytes_emitted) / sent, double(t.cells_changed) / sent,
                (long long)t.frames_dropped);
 }
@@ -390,7 +394,10 @@ int Demo::run() {
     fixed_size_ = true;
   }
 
-  models_ = o_.models;
+  // Paths on the command line are relative to the working directory (SceneBuilder would take
+  // them as asset names); a name that is no file there is still tried in the assets directory.
+  for (const std::string& m : o_.models)
+    models_.push_back(std::filesystem::exists(m) ? std::filesystem::absolute(m).string() : m);
   if (models_.empty()) models_.assign(std::begin(kDefaultModels), std::end(kDefaultModels));
   builder_.model(models_.front());  // a bad first model fails here, before the screen is taken
   for (const std::string& w : builder_.warnings()) std::fprintf(stderr, "tilerast: warning: %s\n", w.c_str());
