@@ -15,6 +15,13 @@ namespace {
 
 constexpr float kInv255 = 1.0f / 255.0f;
 
+// Triangles whose other vertices lie within 64 pixels (2^14 fixed-point units) of v0 in x and below
+// it in y use 32-bit edge functions. Then |a| = |dy| <= 2^14 and |b| = |dx| <= 2^15, and every pixel
+// centre evaluated (the bbox, widened by at most 15 pixels to whole lane groups) is within
+// 2^15 + 2^12 + 2^8 of a vertex in x and 2^14 + 2^8 in y: each product stays below 2^29.3 and every
+// edge value (and every partial sum formed on the way to it) below 2^30.2 in magnitude.
+constexpr int32_t kSmallExtent = 64 * kSubpixelOne;
+
 static inline int imin(int a, int b) { return a < b ? a : b; }
 static inline int imax(int a, int b) { return a > b ? a : b; }
 
@@ -157,42 +164,91 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
   if (y_begin >= y_end || x_lo >= x_hi) return;
   const Plane* pl = reinterpret_cast<const Plane*>(&t + 1);
   const int np = t.plane_count;
-  ScanlineWalk walk{};
-  if (!full_tile) scanline_walk_init(walk, t, y_begin);
   const vi lanes = vi_lanes();
   const vf dz = vf_set1(t.depth.dx);
   float rows[kMaxAttributePlanes];
   uint64_t covered = 0, shaded = 0;
-  for (int y = y_begin; y < y_end; ++y) {
-    int xb = x_lo, xe = x_hi;
-    if (!full_tile) {
-      scanline_walk_span(walk, xb, xe);
-      scanline_walk_next(walk, t);
-      xb = imax(xb, x_lo);
-      xe = imin(xe, x_hi);
-      if (xb >= xe) continue;
-    }
+  uint32_t* color = nullptr;
+  float* depth = nullptr;
+  uint32_t* overdraw = nullptr;
+  vf zrow;
+
+  auto begin_row = [&](int y) {
     const float fy = static_cast<float>(y - t.by0) + 0.5f;
-    const vf zrow = vf_set1(t.depth.c + t.depth.dy * fy);
+    zrow = vf_set1(t.depth.c + t.depth.dy * fy);
     for (int i = 0; i < np; ++i) rows[i] = pl[i].c + pl[i].dy * fy;
-    uint32_t* color = rt.color + static_cast<std::size_t>(y) * rt.stride;
-    float* depth = rt.depth + static_cast<std::size_t>(y) * rt.stride;
-    uint32_t* overdraw = rt.overdraw ? rt.overdraw + static_cast<std::size_t>(y) * rt.stride : nullptr;
-    covered += static_cast<uint64_t>(xe - xb);
-    const vi vxb = vi_set1(xb), vxe = vi_set1(xe);
-    for (int gx = xb & ~(kLanes - 1); gx < xe; gx += kLanes) {
-      const vi x = vi_add(vi_set1(gx), lanes);
-      const vm inside = m_and(m_ge_i(x, vxb), m_lt_i(x, vxe));
-      if (overdraw) store_i(overdraw + gx, count_lanes(inside, load_i(overdraw + gx)));
-      const vf fx = vf_add(vf_from_vi(vi_sub(x, vi_set1(t.bx0))), vf_set1(0.5f));
-      const vf z = vf_add(zrow, vf_mul(dz, fx));
-      const vf old_z = load_f(depth + gx);
-      const vm pass = m_and(inside, m_gt_f(z, old_z));
-      if (!m_any(pass)) continue;
-      store_f(depth + gx, blend_f(pass, old_z, z));
-      const vi c = F::shade(ds, pl, rows, fx, z, pass);
-      store_i(color + gx, blend_i(pass, load_i(color + gx), c));
-      shaded += static_cast<uint64_t>(m_count(pass));
+    color = rt.color + static_cast<std::size_t>(y) * rt.stride;
+    depth = rt.depth + static_cast<std::size_t>(y) * rt.stride;
+    overdraw = rt.overdraw ? rt.overdraw + static_cast<std::size_t>(y) * rt.stride : nullptr;
+  };
+  // kLanes pixels from gx on, `inside` the covered ones: depth test, shade, write.
+  auto group = [&](int gx, vi x, vm inside) {
+    if (overdraw) store_i(overdraw + gx, count_lanes(inside, load_i(overdraw + gx)));
+    const vf fx = vf_add(vf_from_vi(vi_sub(x, vi_set1(t.bx0))), vf_set1(0.5f));
+    const vf z = vf_add(zrow, vf_mul(dz, fx));
+    const vf old_z = load_f(depth + gx);
+    const vm pass = m_and(inside, m_gt_f(z, old_z));
+    if (!m_any(pass)) return;
+    store_f(depth + gx, blend_f(pass, old_z, z));
+    const vi c = F::shade(ds, pl, rows, fx, z, pass);
+    store_i(color + gx, blend_i(pass, load_i(color + gx), c));
+    shaded += static_cast<uint64_t>(m_count(pass));
+  };
+
+  const bool small = !full_tile && t.x[0] - kSmallExtent <= t.x[1] && t.x[1] <= t.x[0] + kSmallExtent &&
+                     t.x[0] - kSmallExtent <= t.x[2] && t.x[2] <= t.x[0] + kSmallExtent && t.y[1] - t.y[0] <= kSmallExtent &&
+                     t.y[2] - t.y[0] <= kSmallExtent;
+  if (small) {
+    // Small triangles: the exact edge functions (top-left rule folded in) per lane, in 32-bit
+    // integers: relative to the centre of pixel (bx0, by0) every term stays below 2^30, see
+    // kSmallExtent. The same pixel set as the scanline walk (tests compare them), without its
+    // divisions, which dominate for triangles of a few pixels.
+    const EdgeFunctions e = make_edge_functions(t.x, t.y);
+    const int64_t ox = pixel_centre_fixed(t.bx0), oy = pixel_centre_fixed(t.by0);
+    int32_t c0[3], step_x[3], step_y[3];
+    vi lane_step[3];
+    for (int i = 0; i < 3; ++i) {
+      c0[i] = static_cast<int32_t>(e.a[i] * ox + e.b[i] * oy + e.c[i]);  // (not e.eval: see the top)
+      step_x[i] = static_cast<int32_t>(e.a[i] * kSubpixelOne);
+      step_y[i] = static_cast<int32_t>(e.b[i] * kSubpixelOne);
+      lane_step[i] = vi_mullo(lanes, vi_set1(step_x[i]));
+    }
+    const vi vlo = vi_set1(x_lo), vhi = vi_set1(x_hi);
+    for (int y = y_begin; y < y_end; ++y) {
+      begin_row(y);
+      int32_t row_e[3];
+      for (int i = 0; i < 3; ++i) row_e[i] = c0[i] + step_y[i] * (y - t.by0);
+      for (int gx = x_lo & ~(kLanes - 1); gx < x_hi; gx += kLanes) {
+        const vi x = vi_add(vi_set1(gx), lanes);
+        vm inside = m_and(m_ge_i(x, vlo), m_lt_i(x, vhi));
+        for (int i = 0; i < 3; ++i) {
+          const vi ev = vi_add(vi_set1(row_e[i] + step_x[i] * (gx - t.bx0)), lane_step[i]);
+          inside = m_and(inside, m_ge_i(ev, vi_set1(0)));
+        }
+        if (!m_any(inside)) continue;
+        covered += static_cast<uint64_t>(m_count(inside));
+        group(gx, x, inside);
+      }
+    }
+  } else {
+    ScanlineWalk walk{};
+    if (!full_tile) scanline_walk_init(walk, t, y_begin);
+    for (int y = y_begin; y < y_end; ++y) {
+      int xb = x_lo, xe = x_hi;
+      if (!full_tile) {
+        scanline_walk_span(walk, xb, xe);
+        scanline_walk_next(walk, t);
+        xb = imax(xb, x_lo);
+        xe = imin(xe, x_hi);
+        if (xb >= xe) continue;
+      }
+      begin_row(y);
+      covered += static_cast<uint64_t>(xe - xb);
+      const vi vxb = vi_set1(xb), vxe = vi_set1(xe);
+      for (int gx = xb & ~(kLanes - 1); gx < xe; gx += kLanes) {
+        const vi x = vi_add(vi_set1(gx), lanes);
+        group(gx, x, m_and(m_ge_i(x, vxb), m_lt_i(x, vxe)));
+      }
     }
   }
   counters.pixels_covered += covered;
