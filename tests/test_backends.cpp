@@ -436,6 +436,7 @@ TEST_P(BackendBitExact, RandomSoupsMatchScalar) {
     RenderSettings st;
     st.shading = o.mode;
     st.cull = CullMode::None;
+    st.bilinear = o.texture != 0 && r >= 4;  // both texture filters
     const FrameStats fs = expect_matches_reference({"soup seed " + std::to_string(o.seed), &scene, st, o.width, o.height},
                                                    some_configs(b, quick ? 1 : 3, r));
     // The soup is meant to exercise clipping, culling outside the frustum and empty triangles.
