@@ -165,6 +165,23 @@ TEST(Cli, FramesPrintsOneTimingLine) {
   for (const char* word : {"3 frames", "median", "min", "max", "ms"}) EXPECT_NE(r.out.find(word), std::string::npos) << word << ": " << r.out;
 }
 
+// A model whose material names a missing texture renders with its Kd colour and a warning line.
+TEST(Cli, MissingTextureIsAWarningInBothRenderModes) {
+  TempDir dir;
+  dir.write("m.mtl", "newmtl m\nKd 0.5 0.5 0.5\nmap_Kd no_such_texture.png\n");
+  const std::string obj = dir.write("m.obj", "mtllib m.mtl\nusemtl m\nv -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1 2 3\n");
+  const Result one = run("render --model '" + obj + "' --size 32x32 --out '" + dir.file("one.png") + "'");
+  EXPECT_EQ(one.code, 0) << one.out;
+  EXPECT_NE(one.out.find("tilerast: warning: "), std::string::npos) << one.out;
+  EXPECT_NE(one.out.find("no_such_texture.png"), std::string::npos) << one.out;
+  // BUG (demo/cmd_render.cpp, run_render): with --frames the warnings are never printed. The only
+  // warnings loop on that path runs before the first build() has loaded the model (SceneBuilder
+  // loads lazily), so builder.warnings() is still empty there. Expected to fail until fixed.
+  const Result timed = run("render --model '" + obj + "' --size 32x32 --frames 1");
+  EXPECT_EQ(timed.code, 0) << timed.out;
+  EXPECT_NE(timed.out.find("tilerast: warning: "), std::string::npos) << timed.out;
+}
+
 TEST(Cli, InfoDescribesTheCpu) {
   const Result r = run("info");
   ASSERT_EQ(r.code, 0) << r.out;
