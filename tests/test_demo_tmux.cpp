@@ -272,14 +272,16 @@ TEST_F(DemoTmux, RestoresTheTerminalOnExitAndSignals) {
   const std::string args = " --size 40x20 --color truecolor --backend scalar";
   {
     std::ofstream script(d + "/run.sh");
+    // Each file the test waits for appears whole (written, then renamed).
     script << "cd " << d << "\n"
            << "stty -g > before\n"
            << demo() << " --frames 5 --fps 0" << args << " 2>err_a\n"
-           << "echo $? > rc_a; stty -g > after_a\n"
+           << "echo $? > rc_a; stty -g > after_a.tmp; mv after_a.tmp after_a\n"
            << "sh -c 'echo $$ > pid_b.tmp; mv pid_b.tmp pid_b; exec " << demo() << " --fps 30" << args << " 2>err_b'\n"
-           << "echo $? > rc_b; stty -g > after_b\n"
+           << "echo $? > rc_b; stty -g > after_b.tmp; mv after_b.tmp after_b\n"
+           << "while [ ! -e go_c ]; do sleep 0.05; done\n"  // the test checks the screen first
            << "sh -c 'echo $$ > pid_c.tmp; mv pid_c.tmp pid_c; exec " << demo() << " --fps 30" << args << " 2>err_c'\n"
-           << "echo $? > rc_c; stty -g > after_c\n"
+           << "echo $? > rc_c; stty -g > after_c.tmp; mv after_c.tmp after_c\n"
            << "exec sleep 60\n";
   }
   new_session("rs", 60, 20, "sh " + d + "/run.sh");
@@ -304,6 +306,7 @@ TEST_F(DemoTmux, RestoresTheTerminalOnExitAndSignals) {
     ASSERT_TRUE(has("after_" + tag)) << "demo did not exit on the signal";
     EXPECT_EQ(read_text(d + "/before"), read_text(d + "/after_" + tag));
     screen_restored();
+    std::ofstream(d + "/go_c").put('\n');
   }
 }
 
