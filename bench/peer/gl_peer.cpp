@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
@@ -121,7 +122,9 @@ bool GlPeer::init(std::string* reason) {
   }
   EGLint major = 0, minor = 0;
   if (!eglInitialize(dpy, &major, &minor)) {
-    *reason = "eglInitialize failed (EGL error 0x" + std::to_string(eglGetError()) + ")";
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "eglInitialize failed (EGL error 0x%04x)", static_cast<unsigned>(eglGetError()));
+    *reason = buf;
     return false;
   }
   display_ = dpy;
@@ -150,7 +153,9 @@ bool GlPeer::init(std::string* reason) {
                               EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
   EGLContext ctx = eglCreateContext(dpy, config, EGL_NO_CONTEXT, ctx_attrs);
   if (ctx == EGL_NO_CONTEXT) {
-    *reason = "no OpenGL 3.3 core context (EGL error " + std::to_string(eglGetError()) + ")";
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "no OpenGL 3.3 core context (EGL error 0x%04x)", static_cast<unsigned>(eglGetError()));
+    *reason = buf;
     return false;
   }
   context_ = ctx;
@@ -200,6 +205,8 @@ bool GlPeer::init(std::string* reason) {
   loc_textured_ = glGetUniformLocation(program_, "u_textured");
   loc_lit_ = glGetUniformLocation(program_, "u_lit");
   loc_tex_ = glGetUniformLocation(program_, "u_tex");
+  loc_light_scale_ = glGetUniformLocation(program_, "u_light_scale");
+  loc_ambient_ = glGetUniformLocation(program_, "u_ambient");
 
   glGenFramebuffers(1, &fbo_);
   glGenRenderbuffers(1, &color_rb_);
@@ -361,8 +368,8 @@ void GlPeer::render(const Scene& scene, ShadingMode shading, int width, int heig
     scale = l.color * l.intensity;
   }
   glUniform3fv(loc_light_, 1, glm::value_ptr(dir));
-  glUniform3fv(glGetUniformLocation(program_, "u_light_scale"), 1, glm::value_ptr(scale));
-  glUniform3fv(glGetUniformLocation(program_, "u_ambient"), 1, glm::value_ptr(ambient));
+  glUniform3fv(loc_light_scale_, 1, glm::value_ptr(scale));
+  glUniform3fv(loc_ambient_, 1, glm::value_ptr(ambient));
   glUniform1i(loc_lit_, shading == ShadingMode::Unlit ? 0 : 1);
 
   const glm::mat4& vp = scene.camera.view_projection();

@@ -64,7 +64,7 @@ class GlPeer {
   std::string renderer_, version_;
   unsigned program_ = 0, fbo_ = 0, color_rb_ = 0, depth_rb_ = 0;
   int loc_mvp_ = -1, loc_normal_ = -1, loc_light_ = -1, loc_base_ = -1, loc_textured_ = -1, loc_lit_ = -1,
-      loc_tex_ = -1;
+      loc_tex_ = -1, loc_light_scale_ = -1, loc_ambient_ = -1;
   int width_ = 0, height_ = 0;
   std::map<const void*, GpuModel> models_;
   std::map<const void*, unsigned> textures_;

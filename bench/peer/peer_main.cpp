@@ -129,18 +129,17 @@ int main(int argc, char** argv) {
                     tr::ImageView{gl_pixels.data(), spec.width, spec.height, spec.width});
     }
 
+    // Interleaved (tilerast frame k, then llvmpipe frame k) so that load from other processes on a
+    // shared machine falls on both sides alike rather than on whichever block ran during it.
     std::vector<double> t_ms, g_ms;
     for (int k = 0; k < frames; ++k) {
       const auto t0 = Clock::now();
       renderer.render(scenes[k], settings, fb);
       const auto t1 = Clock::now();
-      t_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-    }
-    for (int k = 0; k < frames; ++k) {
-      const auto t0 = Clock::now();
       gl->render(scenes[k], spec.shading, spec.width, spec.height);
-      const auto t1 = Clock::now();
-      g_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+      const auto t2 = Clock::now();
+      t_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+      g_ms.push_back(std::chrono::duration<double, std::milli>(t2 - t1).count());
     }
     const double tm = median(t_ms), gm = median(g_ms);
     char psnr[32];
