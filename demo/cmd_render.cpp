@@ -99,8 +99,6 @@ int run_render(RenderOptions& o) {
     }
     return builder.build_model(o.model, k, width, height, projection);
   };
-  for (const std::string& w : builder.warnings()) std::fprintf(stderr, "tilerast: warning: %s\n", w.c_str());
-
   FrameStats stats;
   if (o.frames > 0) {
     std::vector<double> ms;
@@ -119,9 +117,10 @@ int run_render(RenderOptions& o) {
                 renderer.threads(), renderer.tile_size_for(width, height), o.frames, median, sorted.front(), sorted.back());
   } else {
     const Scene scene = build(o.frame);
-    for (const std::string& w : builder.warnings()) std::fprintf(stderr, "tilerast: warning: %s\n", w.c_str());
     renderer.render(scene, settings, fb, &stats);
   }
+  // Models load on the first build(); their warnings (missing textures...) are printed once.
+  for (const std::string& w : builder.warnings()) std::fprintf(stderr, "tilerast: warning: %s\n", w.c_str());
   if (o.common.verbose) print_stats(stats);
 
   if (o.frames > 0 && o.out.empty()) return 0;
