@@ -38,15 +38,6 @@ void lerp_vertex(const ClipVertex& in, const ClipVertex& out, float t, int n, Cl
 
 }  // namespace
 
-uint32_t outcode(const glm::vec4& p, const GuardBand& g) {
-  // The same distances as plane_distance(), written out: this runs once per vertex per frame.
-  const float gw = g.gx * p.w, hw = g.gy * p.w;
-  return (p.x + p.w < 0.0f ? kOutLeft : 0u) | (p.w - p.x < 0.0f ? kOutRight : 0u) |
-         (p.y + p.w < 0.0f ? kOutBottom : 0u) | (p.w - p.y < 0.0f ? kOutTop : 0u) |
-         (p.z + p.w < 0.0f ? kOutNear : 0u) | (p.w - p.z < 0.0f ? kOutFar : 0u) |
-         (p.x + gw < 0.0f ? kOutGuardLeft : 0u) | (gw - p.x < 0.0f ? kOutGuardRight : 0u) |
-         (p.y + hw < 0.0f ? kOutGuardBottom : 0u) | (hw - p.y < 0.0f ? kOutGuardTop : 0u);
-}
 
 int clip_triangle(const ClipVertex& a, const ClipVertex& b, const ClipVertex& c, uint32_t planes,
                   const GuardBand& g, int varying_count, ClipVertex* out) {

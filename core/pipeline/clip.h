@@ -28,7 +28,15 @@ struct GuardBand {
 };
 GuardBand guard_band_for(int width, int height);
 
-uint32_t outcode(const glm::vec4& p, const GuardBand& g);
+inline uint32_t outcode(const glm::vec4& p, const GuardBand& g) {
+  // The distances of clip.cpp's plane_distance(), written out: this runs once per vertex per frame.
+  const float gw = g.gx * p.w, hw = g.gy * p.w;
+  return (p.x + p.w < 0.0f ? kOutLeft : 0u) | (p.w - p.x < 0.0f ? kOutRight : 0u) |
+         (p.y + p.w < 0.0f ? kOutBottom : 0u) | (p.w - p.y < 0.0f ? kOutTop : 0u) |
+         (p.z + p.w < 0.0f ? kOutNear : 0u) | (p.w - p.z < 0.0f ? kOutFar : 0u) |
+         (p.x + gw < 0.0f ? kOutGuardLeft : 0u) | (gw - p.x < 0.0f ? kOutGuardRight : 0u) |
+         (p.y + hw < 0.0f ? kOutGuardBottom : 0u) | (hw - p.y < 0.0f ? kOutGuardTop : 0u);
+}
 
 // Clips the triangle a, b, c against every plane in `planes` (kOutClip bits). Writes the resulting
 // convex polygon (0 or 3..9 vertices) to out and returns its vertex count. Each intersection is

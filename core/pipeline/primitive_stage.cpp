@@ -76,16 +76,31 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
     }
     const uint16_t mat = mesh.triangle_material.empty() ? 0 : mesh.triangle_material[tri];
     sp.draw = p.draw_of_material[mat < p.material_count ? mat : 0];
-    if (p.flat_lighting) {
+    // Flat shading: the face's lighting from its world-space normal, once culling has passed.
+    auto light_face = [&] {
+      if (!p.flat_lighting) return;
       const glm::vec3 &w0 = vb.world[i0], &w1 = vb.world[i1], &w2 = vb.world[i2];
       const glm::vec3 n = glm::cross(w1 - w0, w2 - w0);
       const glm::vec3 centroid = (w0 + w1 + w2) / 3.0f;
       const float nn[3] = {n.x, n.y, n.z}, pc[3] = {centroid.x, centroid.y, centroid.z};
       ref::light_factor(*p.flat_lighting, nn, pc, p.point_lights, flat_k);
-    }
+    };
 
     SetupResult result;
     if (((c0 | c1 | c2) & kOutClip) == 0) {
+      // Most rejected triangles are back faces: decide that from the snapped vertices before
+      // anything is copied or reserved (setup_triangle makes the same test again for the others).
+      const ProjectedVertex &s0 = vb.screen[i0], &s1 = vb.screen[i1], &s2 = vb.screen[i2];
+      const int64_t area2 = (int64_t(s1.x) - s0.x) * (int64_t(s2.y) - s0.y) - (int64_t(s2.x) - s0.x) * (int64_t(s1.y) - s0.y);
+      if (area2 == 0) {
+        ++st.dropped_degenerate;
+        continue;
+      }
+      if ((sp.cull == CullMode::Back && area2 > 0) || (sp.cull == CullMode::Front && area2 < 0)) {
+        ++st.culled_backface;
+        continue;
+      }
+      light_face();
       const SetupInput in{{vb.screen[i0], vb.screen[i1], vb.screen[i2]}, {vb.varyings(i0), vb.varyings(i1), vb.varyings(i2)}};
       if (em.emit(in, sp, result)) {
         ++st.drawn;
@@ -112,6 +127,7 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
       ++st.culled_backface;
       continue;
     }
+    light_face();
     SetupParams piece = sp;
     piece.cull = sp.cull == CullMode::None ? CullMode::None : (front ? CullMode::Back : CullMode::Front);
     ClipVertex a, b, c;

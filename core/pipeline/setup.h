@@ -1,9 +1,11 @@
 #pragma once
 // Projection, snapping and triangle setup: clip-space vertices in, a ScreenTriangle out.
+#include <cmath>
 #include <cstdint>
 
 #include <glm/glm.hpp>
 
+#include "pipeline/fixed_point.h"
 #include "pipeline/screen_triangle.h"
 
 namespace tr {
@@ -20,7 +22,18 @@ struct ProjectedVertex {
 };
 
 // Requires a finite position with w > 0 inside the guard band (the clipper guarantees it).
-ProjectedVertex project_vertex(const glm::vec4& clip, const Viewport& vp, bool perspective);
+inline ProjectedVertex project_vertex(const glm::vec4& clip, const Viewport& vp, bool perspective) {
+  const float inv_w = 1.0f / clip.w;
+  const float nx = clip.x * inv_w, ny = clip.y * inv_w, nz = clip.z * inv_w;
+  const float sx = (nx * 0.5f + 0.5f) * static_cast<float>(vp.width);
+  const float sy = (0.5f - ny * 0.5f) * static_cast<float>(vp.height);
+  ProjectedVertex v;
+  v.x = static_cast<int32_t>(std::lrint(sx * static_cast<float>(kSubpixelOne)));
+  v.y = static_cast<int32_t>(std::lrint(sy * static_cast<float>(kSubpixelOne)));
+  v.inv_w = perspective ? inv_w : 1.0f;
+  v.depth = perspective ? inv_w : 1.0f - (nz * 0.5f + 0.5f);
+  return v;
+}
 
 enum class CullMode : uint8_t { Back, Front, None };
 
