@@ -3,6 +3,7 @@
 // one 64-byte cache line of colour or depth per register, masks in k registers.
 #include <immintrin.h>
 
+#include <cstddef>
 #include <cstdint>
 
 #ifndef __AVX512F__
@@ -71,6 +72,35 @@ static inline vi gather_i(const uint32_t* base, vi idx, vm active) {
     out = _mm512_mask_set1_epi32(out, static_cast<__mmask16>(1u << l), static_cast<int32_t>(base[i[l]]));
   }
   return out;
+}
+
+// Pixel blocks for small triangles: 4 x 4 (four 16-byte rows per register).
+inline constexpr int kBlockW = 4, kBlockH = 4;
+static inline vi block_lane_dx() { return _mm512_setr_epi32(0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3); }
+static inline vi block_lane_dy() { return _mm512_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3); }
+static inline vi load_block_i(const uint32_t* p, std::ptrdiff_t stride) {
+  vi v = _mm512_castsi128_si512(_mm_load_si128(reinterpret_cast<const __m128i*>(p)));
+  v = _mm512_inserti32x4(v, _mm_load_si128(reinterpret_cast<const __m128i*>(p + stride)), 1);
+  v = _mm512_inserti32x4(v, _mm_load_si128(reinterpret_cast<const __m128i*>(p + 2 * stride)), 2);
+  return _mm512_inserti32x4(v, _mm_load_si128(reinterpret_cast<const __m128i*>(p + 3 * stride)), 3);
+}
+static inline vf load_block_f(const float* p, std::ptrdiff_t stride) {
+  vf v = _mm512_castps128_ps512(_mm_load_ps(p));
+  v = _mm512_insertf32x4(v, _mm_load_ps(p + stride), 1);
+  v = _mm512_insertf32x4(v, _mm_load_ps(p + 2 * stride), 2);
+  return _mm512_insertf32x4(v, _mm_load_ps(p + 3 * stride), 3);
+}
+static inline void store_block_i(uint32_t* p, std::ptrdiff_t stride, vi a) {
+  _mm_store_si128(reinterpret_cast<__m128i*>(p), _mm512_castsi512_si128(a));
+  _mm_store_si128(reinterpret_cast<__m128i*>(p + stride), _mm512_extracti32x4_epi32(a, 1));
+  _mm_store_si128(reinterpret_cast<__m128i*>(p + 2 * stride), _mm512_extracti32x4_epi32(a, 2));
+  _mm_store_si128(reinterpret_cast<__m128i*>(p + 3 * stride), _mm512_extracti32x4_epi32(a, 3));
+}
+static inline void store_block_f(float* p, std::ptrdiff_t stride, vf a) {
+  _mm_store_ps(p, _mm512_castps512_ps128(a));
+  _mm_store_ps(p + stride, _mm512_extractf32x4_ps(a, 1));
+  _mm_store_ps(p + 2 * stride, _mm512_extractf32x4_ps(a, 2));
+  _mm_store_ps(p + 3 * stride, _mm512_extractf32x4_ps(a, 3));
 }
 
 }  // namespace tr::avx512

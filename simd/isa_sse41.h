@@ -2,6 +2,7 @@
 // SSE4.1 mapping of the width-neutral vector vocabulary used by kernel.inl: 4 lanes.
 #include <immintrin.h>
 
+#include <cstddef>
 #include <cstdint>
 
 #ifndef __SSE4_1__
@@ -69,5 +70,14 @@ static inline vi gather_i(const uint32_t* base, vi idx, vm active) {
     if (bits & (1 << l)) out[l] = static_cast<int32_t>(base[i[l]]);
   return _mm_load_si128(reinterpret_cast<const __m128i*>(out));
 }
+
+// Pixel blocks for small triangles: 4 x 1 here (a row group).
+inline constexpr int kBlockW = 4, kBlockH = 1;
+static inline vi block_lane_dx() { return _mm_setr_epi32(0, 1, 2, 3); }
+static inline vi block_lane_dy() { return _mm_setzero_si128(); }
+static inline vi load_block_i(const uint32_t* p, std::ptrdiff_t) { return load_i(p); }
+static inline vf load_block_f(const float* p, std::ptrdiff_t) { return load_f(p); }
+static inline void store_block_i(uint32_t* p, std::ptrdiff_t, vi a) { store_i(p, a); }
+static inline void store_block_f(float* p, std::ptrdiff_t, vf a) { store_f(p, a); }
 
 }  // namespace tr::sse41

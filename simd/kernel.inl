@@ -107,11 +107,11 @@ static inline void light_factor(const DrawState& ds, const vf n[3], const vf p[3
 
 template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 struct Fragments {
-  // Colours of kLanes fragments; rows[] holds each plane evaluated at this row.
-  static inline vi shade(const DrawState& ds, const Plane* pl, const float* rows, vf fx, vf z, vm active) {
+  // Colours of kLanes fragments; rows[i] holds plane i's row term (c + dy * fy) for each lane.
+  static inline vi shade(const DrawState& ds, const Plane* pl, const vf* rows, vf fx, vf z, vm active) {
     const vf recip = Perspective ? vf_div(vf_set1(1.0f), z) : vf_set1(1.0f);
     auto attr = [&](int i) {
-      const vf a = vf_add(vf_set1(rows[i]), vf_mul(vf_set1(pl[i].dx), fx));
+      const vf a = vf_add(rows[i], vf_mul(vf_set1(pl[i].dx), fx));
       return Perspective ? vf_mul(a, recip) : a;
     };
     const vi opaque = vi_set1(static_cast<int32_t>(0xff000000u));
@@ -144,7 +144,7 @@ struct Fragments {
     } else if constexpr (Mode == ShadingMode::Phong) {
       const int np = ds.normal_plane;
       vf n[3], p[3];
-      for (int c = 0; c < 3; ++c) n[c] = vf_add(vf_set1(rows[np + c]), vf_mul(vf_set1(pl[np + c].dx), fx));
+      for (int c = 0; c < 3; ++c) n[c] = vf_add(rows[np + c], vf_mul(vf_set1(pl[np + c].dx), fx));
       if constexpr (PointLights) {
         for (int c = 0; c < 3; ++c) p[c] = attr(ds.world_plane + c);
       }
@@ -166,68 +166,62 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
   const int np = t.plane_count;
   const vi lanes = vi_lanes();
   const vf dz = vf_set1(t.depth.dx);
-  float rows[kMaxAttributePlanes];
-  uint64_t covered = 0, shaded = 0;
-  uint32_t* color = nullptr;
-  float* depth = nullptr;
-  uint32_t* overdraw = nullptr;
+  vf rows[kMaxAttributePlanes];
   vf zrow;
-
-  auto begin_row = [&](int y) {
-    const float fy = static_cast<float>(y - t.by0) + 0.5f;
-    zrow = vf_set1(t.depth.c + t.depth.dy * fy);
-    for (int i = 0; i < np; ++i) rows[i] = pl[i].c + pl[i].dy * fy;
-    color = rt.color + static_cast<std::size_t>(y) * rt.stride;
-    depth = rt.depth + static_cast<std::size_t>(y) * rt.stride;
-    overdraw = rt.overdraw ? rt.overdraw + static_cast<std::size_t>(y) * rt.stride : nullptr;
-  };
-  // kLanes pixels from gx on, `inside` the covered ones: depth test, shade, write.
-  auto group = [&](int gx, vi x, vm inside) {
-    if (overdraw) store_i(overdraw + gx, count_lanes(inside, load_i(overdraw + gx)));
-    const vf fx = vf_add(vf_from_vi(vi_sub(x, vi_set1(t.bx0))), vf_set1(0.5f));
-    const vf z = vf_add(zrow, vf_mul(dz, fx));
-    const vf old_z = load_f(depth + gx);
-    const vm pass = m_and(inside, m_gt_f(z, old_z));
-    if (!m_any(pass)) return;
-    store_f(depth + gx, blend_f(pass, old_z, z));
-    const vi c = F::shade(ds, pl, rows, fx, z, pass);
-    store_i(color + gx, blend_i(pass, load_i(color + gx), c));
-    shaded += static_cast<uint64_t>(m_count(pass));
-  };
+  uint64_t covered = 0, shaded = 0;
 
   const bool small = !full_tile && t.x[0] - kSmallExtent <= t.x[1] && t.x[1] <= t.x[0] + kSmallExtent &&
                      t.x[0] - kSmallExtent <= t.x[2] && t.x[2] <= t.x[0] + kSmallExtent && t.y[1] - t.y[0] <= kSmallExtent &&
                      t.y[2] - t.y[0] <= kSmallExtent;
   if (small) {
-    // Small triangles: the exact edge functions (top-left rule folded in) per lane, in 32-bit
-    // integers: relative to the centre of pixel (bx0, by0) every term stays below 2^30, see
-    // kSmallExtent. The same pixel set as the scanline walk (tests compare them), without its
-    // divisions, which dominate for triangles of a few pixels.
+    // Small triangles: blocks of kBlockW x kBlockH pixels (4 x 4 with 16 lanes), so a triangle of a
+    // few pixels fills lanes instead of leaving most of a 16-pixel row group empty. Coverage per
+    // lane from the exact edge functions (top-left rule folded in) in 32-bit integers: relative to
+    // the centre of pixel (bx0, by0) every term stays below 2^30, see kSmallExtent. The same pixel
+    // set as the scanline walk (tests compare them), without its divisions.
     const EdgeFunctions e = make_edge_functions(t.x, t.y);
     const int64_t ox = pixel_centre_fixed(t.bx0), oy = pixel_centre_fixed(t.by0);
     int32_t c0[3], step_x[3], step_y[3];
-    vi lane_step[3];
+    vi lane_e[3];
+    const vi ldx = block_lane_dx(), ldy = block_lane_dy();
     for (int i = 0; i < 3; ++i) {
       c0[i] = static_cast<int32_t>(e.a[i] * ox + e.b[i] * oy + e.c[i]);  // (not e.eval: see the top)
       step_x[i] = static_cast<int32_t>(e.a[i] * kSubpixelOne);
       step_y[i] = static_cast<int32_t>(e.b[i] * kSubpixelOne);
-      lane_step[i] = vi_mullo(lanes, vi_set1(step_x[i]));
+      lane_e[i] = vi_add(vi_mullo(ldx, vi_set1(step_x[i])), vi_mullo(ldy, vi_set1(step_y[i])));
     }
-    const vi vlo = vi_set1(x_lo), vhi = vi_set1(x_hi);
-    for (int y = y_begin; y < y_end; ++y) {
-      begin_row(y);
-      int32_t row_e[3];
-      for (int i = 0; i < 3; ++i) row_e[i] = c0[i] + step_y[i] * (y - t.by0);
-      for (int gx = x_lo & ~(kLanes - 1); gx < x_hi; gx += kLanes) {
-        const vi x = vi_add(vi_set1(gx), lanes);
-        vm inside = m_and(m_ge_i(x, vlo), m_lt_i(x, vhi));
+    const vi vx_lo = vi_set1(x_lo), vx_hi = vi_set1(x_hi), vy_lo = vi_set1(y_begin), vy_hi = vi_set1(y_end);
+    const std::ptrdiff_t stride = rt.stride;
+    for (int by = y_begin & ~(kBlockH - 1); by < y_end; by += kBlockH) {
+      const vi y = vi_add(vi_set1(by), ldy);
+      const vm rows_in = m_and(m_ge_i(y, vy_lo), m_lt_i(y, vy_hi));
+      const vf fy = vf_add(vf_from_vi(vi_sub(y, vi_set1(t.by0))), vf_set1(0.5f));
+      bool planes_ready = false;
+      for (int bx = x_lo & ~(kBlockW - 1); bx < x_hi; bx += kBlockW) {
+        const vi x = vi_add(vi_set1(bx), ldx);
+        vm inside = m_and(rows_in, m_and(m_ge_i(x, vx_lo), m_lt_i(x, vx_hi)));
         for (int i = 0; i < 3; ++i) {
-          const vi ev = vi_add(vi_set1(row_e[i] + step_x[i] * (gx - t.bx0)), lane_step[i]);
+          const vi ev = vi_add(vi_set1(c0[i] + step_x[i] * (bx - t.bx0) + step_y[i] * (by - t.by0)), lane_e[i]);
           inside = m_and(inside, m_ge_i(ev, vi_set1(0)));
         }
         if (!m_any(inside)) continue;
+        if (!planes_ready) {  // the row terms c + dy * fy, per lane (lanes sit on different rows)
+          zrow = vf_add(vf_set1(t.depth.c), vf_mul(vf_set1(t.depth.dy), fy));
+          for (int i = 0; i < np; ++i) rows[i] = vf_add(vf_set1(pl[i].c), vf_mul(vf_set1(pl[i].dy), fy));
+          planes_ready = true;
+        }
         covered += static_cast<uint64_t>(m_count(inside));
-        group(gx, x, inside);
+        const std::size_t at = static_cast<std::size_t>(by) * rt.stride + bx;
+        if (rt.overdraw) store_block_i(rt.overdraw + at, stride, count_lanes(inside, load_block_i(rt.overdraw + at, stride)));
+        const vf fx = vf_add(vf_from_vi(vi_sub(x, vi_set1(t.bx0))), vf_set1(0.5f));
+        const vf z = vf_add(zrow, vf_mul(dz, fx));
+        const vf old_z = load_block_f(rt.depth + at, stride);
+        const vm pass = m_and(inside, m_gt_f(z, old_z));
+        if (!m_any(pass)) continue;
+        store_block_f(rt.depth + at, stride, blend_f(pass, old_z, z));
+        const vi c = F::shade(ds, pl, rows, fx, z, pass);
+        store_block_i(rt.color + at, stride, blend_i(pass, load_block_i(rt.color + at, stride), c));
+        shaded += static_cast<uint64_t>(m_count(pass));
       }
     }
   } else {
@@ -242,12 +236,27 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
         xe = imin(xe, x_hi);
         if (xb >= xe) continue;
       }
-      begin_row(y);
+      const float fy = static_cast<float>(y - t.by0) + 0.5f;
+      zrow = vf_set1(t.depth.c + t.depth.dy * fy);
+      for (int i = 0; i < np; ++i) rows[i] = vf_set1(pl[i].c + pl[i].dy * fy);
+      uint32_t* color = rt.color + static_cast<std::size_t>(y) * rt.stride;
+      float* depth = rt.depth + static_cast<std::size_t>(y) * rt.stride;
+      uint32_t* overdraw = rt.overdraw ? rt.overdraw + static_cast<std::size_t>(y) * rt.stride : nullptr;
       covered += static_cast<uint64_t>(xe - xb);
       const vi vxb = vi_set1(xb), vxe = vi_set1(xe);
       for (int gx = xb & ~(kLanes - 1); gx < xe; gx += kLanes) {
         const vi x = vi_add(vi_set1(gx), lanes);
-        group(gx, x, m_and(m_ge_i(x, vxb), m_lt_i(x, vxe)));
+        const vm inside = m_and(m_ge_i(x, vxb), m_lt_i(x, vxe));
+        if (overdraw) store_i(overdraw + gx, count_lanes(inside, load_i(overdraw + gx)));
+        const vf fx = vf_add(vf_from_vi(vi_sub(x, vi_set1(t.bx0))), vf_set1(0.5f));
+        const vf z = vf_add(zrow, vf_mul(dz, fx));
+        const vf old_z = load_f(depth + gx);
+        const vm pass = m_and(inside, m_gt_f(z, old_z));
+        if (!m_any(pass)) continue;
+        store_f(depth + gx, blend_f(pass, old_z, z));
+        const vi c = F::shade(ds, pl, rows, fx, z, pass);
+        store_i(color + gx, blend_i(pass, load_i(color + gx), c));
+        shaded += static_cast<uint64_t>(m_count(pass));
       }
     }
   }

@@ -18,7 +18,8 @@ void Framebuffer::resize(int width, int height) {
   width_ = width;
   height_ = height;
   stride_ = (width + kRowAlignPixels - 1) / kRowAlignPixels * kRowAlignPixels;
-  std::size_t n = static_cast<std::size_t>(stride_) * height_;
+  const int rows = (height + kRowGroupRows - 1) / kRowGroupRows * kRowGroupRows;
+  std::size_t n = static_cast<std::size_t>(stride_) * rows;
   color_.resize(n);
   depth_.resize(n);
   overdraw_.resize(had_overdraw ? n : 0);
@@ -26,7 +27,7 @@ void Framebuffer::resize(int width, int height) {
 
 void Framebuffer::enable_overdraw(bool on) {
   forget_clean_tiles();
-  overdraw_.resize(on ? static_cast<std::size_t>(stride_) * height_ : 0);
+  overdraw_.resize(on ? color_.size() : 0);
 }
 
 void Framebuffer::clear(uint32_t color, float depth) {

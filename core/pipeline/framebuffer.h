@@ -13,6 +13,9 @@ inline constexpr int kMaxFrameSide = 8192;
 // Rows are padded to a multiple of this many pixels (one AVX-512 register of 32-bit lanes) so that
 // a vector group never crosses the end of a row and never needs a scalar tail.
 inline constexpr int kRowAlignPixels = 16;
+// The allocation also has whole groups of this many rows (the SIMD kernels shade small triangles
+// in 4-row blocks; rows past the frame's height are padding that nothing shows).
+inline constexpr int kRowGroupRows = 4;
 
 // Packed colour: R in the low byte, then G, B, A (the byte order of an RGBA8 image in memory).
 inline constexpr uint32_t pack_rgba(uint32_t r, uint32_t g, uint32_t b, uint32_t a = 255) {
