@@ -263,7 +263,7 @@ void stage_vertex(benchmark::State& state, std::string scene_name) {
   const Mesh& mesh = s.model->mesh;
   for (auto _ : state) {
     run_vertex_stage(mesh, s.vertex, 0, mesh.vertex_count(), s.vertices);
-    benchmark::DoNotOptimize(s.vertices.clip.data());
+    benchmark::DoNotOptimize(s.vertices.screen.data());
   }
   state.counters["Mverts/s"] =
       benchmark::Counter(double(mesh.vertex_count()) * double(state.iterations()) * 1e-6, benchmark::Counter::kIsRate);

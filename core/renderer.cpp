@@ -225,6 +225,7 @@ void Renderer::Impl::prepare(const Scene& scene, const RenderSettings& settings,
 
     PrimitiveStageParams& pp = w.primitive;
     pp.mesh = &model.mesh;
+    pp.mvp = w.vertex.xf.mvp;
     pp.vertices = &w.vertices;
     pp.layout = L;
     pp.setup.viewport = vp;
@@ -353,7 +354,7 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
   } else if (settings.primitives == PrimitiveMode::Points) {
     for (const InstanceWork& w : instances) {
       if (!w.visible) continue;
-      for (std::size_t v = 0; v < w.vertices.clip.size(); ++v) {
+      for (std::size_t v = 0; v < w.vertices.size(); ++v) {
         if ((w.vertices.outcode[v] & (kOutView | kVertexInvalid)) != 0) continue;
         const ProjectedVertex& p = w.vertices.screen[v];
         draw_point(fb, p.x >> kSubpixelBits, p.y >> kSubpixelBits, settings.line_color);

@@ -117,7 +117,9 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
     // Clipping. Facing comes from the clip-space vertices (valid with vertices behind the eye);
     // pieces whose snapped area disagrees with it are slivers and are dropped as degenerate.
     ++st.clipped;
-    const double orient = homogeneous_orientation(vb.clip[i0], vb.clip[i1], vb.clip[i2]);
+    const glm::vec4 k0 = clip_position(p.mvp, mesh.positions[i0]), k1 = clip_position(p.mvp, mesh.positions[i1]),
+                    k2 = clip_position(p.mvp, mesh.positions[i2]);
+    const double orient = homogeneous_orientation(k0, k1, k2);
     if (orient == 0.0 || !std::isfinite(orient)) {
       ++st.dropped_degenerate;
       continue;
@@ -131,9 +133,9 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
     SetupParams piece = sp;
     piece.cull = sp.cull == CullMode::None ? CullMode::None : (front ? CullMode::Back : CullMode::Front);
     ClipVertex a, b, c;
-    a.pos = vb.clip[i0];
-    b.pos = vb.clip[i1];
-    c.pos = vb.clip[i2];
+    a.pos = k0;
+    b.pos = k1;
+    c.pos = k2;
     for (int k = 0; k < nvar; ++k) {
       a.var[k] = vb.varyings(i0)[k];
       b.var[k] = vb.varyings(i1)[k];

@@ -18,6 +18,7 @@ struct LineSegment {
 struct PrimitiveStageParams {
   const Mesh* mesh = nullptr;
   const VertexBuffer* vertices = nullptr;
+  glm::mat4 mvp{1.0f};                   // to recompute clip positions for triangles being clipped
   VaryingLayout layout;
   SetupParams setup;                     // viewport, cull, perspective, varying_count
   GuardBand guard;

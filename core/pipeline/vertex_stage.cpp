@@ -7,7 +7,6 @@
 namespace tr {
 
 void VertexBuffer::resize(std::size_t vertices, const VaryingLayout& layout) {
-  clip.resize(vertices);
   outcode.resize(vertices);
   screen.resize(vertices);
   world.resize(layout.world_positions ? vertices : 0);
@@ -20,8 +19,7 @@ void run_vertex_stage(const Mesh& mesh, const VertexStageParams& p, std::size_t 
   const bool need_world = L.world_positions || L.world >= 0 || (L.light >= 0 && p.point_lights);
   for (std::size_t v = begin; v < end; ++v) {
     const glm::vec4 pos(mesh.positions[v], 1.0f);
-    const glm::vec4 clip = p.xf.mvp * pos;
-    out.clip[v] = clip;
+    const glm::vec4 clip = clip_position(p.xf.mvp, mesh.positions[v]);
     uint32_t code;
     if (!(std::isfinite(clip.x) && std::isfinite(clip.y) && std::isfinite(clip.z) && std::isfinite(clip.w))) {
       code = kVertexInvalid;

@@ -27,8 +27,9 @@ struct InstanceTransform {
 
 inline constexpr uint32_t kVertexInvalid = 1u << 15;  // NaN or infinite clip coordinates
 
+// Clip-space positions are not kept: only triangles that need clipping use them, and those
+// recompute them (clip_position, the same arithmetic), which saves 16 bytes of traffic per vertex.
 struct VertexBuffer {
-  std::vector<glm::vec4> clip;
   std::vector<uint32_t> outcode;
   std::vector<ProjectedVertex> screen;  // valid where (outcode & (kOutClip | kVertexInvalid)) == 0
   std::vector<glm::vec3> world;         // when layout.world_positions
@@ -36,6 +37,7 @@ struct VertexBuffer {
   int var_count = 0;
 
   void resize(std::size_t vertices, const VaryingLayout& layout);  // keeps capacity
+  std::size_t size() const { return outcode.size(); }
   const float* varyings(std::size_t v) const { return var.data() + v * var_count; }
 };
 
@@ -48,6 +50,8 @@ struct VertexStageParams {
   const DrawState* lighting = nullptr;  // Gouraud: lights for the per-vertex factor
   bool point_lights = false;
 };
+
+inline glm::vec4 clip_position(const glm::mat4& mvp, const glm::vec3& p) { return mvp * glm::vec4(p, 1.0f); }
 
 void run_vertex_stage(const Mesh& mesh, const VertexStageParams& p, std::size_t begin, std::size_t end, VertexBuffer& out);
 
