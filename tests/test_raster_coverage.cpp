@@ -32,7 +32,17 @@ int covered_pixels(int w, int h, const std::vector<TestTri>& tris) {
 // ---------------------------------------------------------------------------------------------
 // Fill rule, hand-computed
 
-TEST(FillRule, D3DExamplePairSplitsTheDiagonal) {
+// The fill-rule, watertightness, full-path and invariance tests run on every backend.
+using FillRule = test::BackendParamTest;
+using Watertight = test::BackendParamTest;
+using Invariance = test::BackendParamTest;
+using FullRasterPath = test::BackendParamTest;
+INSTANTIATE_TEST_SUITE_P(Backends, FillRule, TILERAST_ALL_BACKENDS, test::backend_param_name);
+INSTANTIATE_TEST_SUITE_P(Backends, Watertight, TILERAST_ALL_BACKENDS, test::backend_param_name);
+INSTANTIATE_TEST_SUITE_P(Backends, Invariance, TILERAST_ALL_BACKENDS, test::backend_param_name);
+INSTANTIATE_TEST_SUITE_P(Backends, FullRasterPath, TILERAST_ALL_BACKENDS, test::backend_param_name);
+
+TEST_P(FillRule, D3DExamplePairSplitsTheDiagonal) {
   // Both triangles share the diagonal through 5 pixel centres. It is a left edge of the first
   // (interior at larger x), a right edge of the second: 10 + 5 and 10 + 0.
   const TestTri a(px(0), px(0), px(5), px(0), px(5), px(5));
@@ -52,7 +62,7 @@ TEST(FillRule, D3DExamplePairSplitsTheDiagonal) {
   EXPECT_EQ(covered_pixels(8, 8, {b.reversed()}), 10);
 }
 
-TEST(FillRule, RectangleOfTwoTrianglesIs25PixelsOnce) {
+TEST_P(FillRule, RectangleOfTwoTrianglesIs25PixelsOnce) {
   for (int diag = 0; diag < 2; ++diag) {
     const int32_t x0 = px(2), y0 = px(3), x1 = px(7), y1 = px(8);
     std::vector<TestTri> tris;
@@ -71,7 +81,7 @@ TEST(FillRule, RectangleOfTwoTrianglesIs25PixelsOnce) {
   }
 }
 
-TEST(FillRule, VerticalEdgesThroughCentres) {
+TEST_P(FillRule, VerticalEdgesThroughCentres) {
   // x in [2.5, 6.5]: column 2 (centre on the left edge) in, column 6 (on the right edge) out.
   const int32_t x0 = px(2.5), x1 = px(6.5), y0 = px(1), y1 = px(5);
   Framebuffer fb(10, 8);
@@ -81,7 +91,7 @@ TEST(FillRule, VerticalEdgesThroughCentres) {
       EXPECT_EQ(fb.overdraw(x, y), (x >= 2 && x < 6 && y >= 1 && y < 5) ? 1u : 0u) << x << "," << y;
 }
 
-TEST(FillRule, HorizontalEdgesThroughCentres) {
+TEST_P(FillRule, HorizontalEdgesThroughCentres) {
   // y in [1.5, 4.5]: row 1 (centre on the top edge) in, row 4 (on the bottom edge) out.
   const int32_t x0 = px(1), x1 = px(5), y0 = px(1.5), y1 = px(4.5);
   Framebuffer fb(8, 8);
@@ -91,7 +101,7 @@ TEST(FillRule, HorizontalEdgesThroughCentres) {
       EXPECT_EQ(fb.overdraw(x, y), (x >= 1 && x < 5 && y >= 1 && y < 4) ? 1u : 0u) << x << "," << y;
 }
 
-TEST(FillRule, SinglePixelTriangleAroundOneCentre) {
+TEST_P(FillRule, SinglePixelTriangleAroundOneCentre) {
   const TestTri t(px(3.1), px(3.1), px(3.9), px(3.1), px(3.5), px(3.9));
   Framebuffer fb(8, 8);
   test::raster_triangles(fb, {t});
@@ -103,7 +113,7 @@ TEST(FillRule, SinglePixelTriangleAroundOneCentre) {
   EXPECT_EQ(count_nonzero(test::overdraw_map(fb)), 0);
 }
 
-TEST(FillRule, SliversOnTopAndBottomEdges) {
+TEST_P(FillRule, SliversOnTopAndBottomEdges) {
   const int32_t e = 1;  // 1/256 pixel
   // Flat top edge along the centres of row 10: the 40 centres on it are in.
   const TestTri top(px(0), px(10.5), px(40), px(10.5), px(40), px(10.5) + e);
@@ -124,7 +134,7 @@ TEST(FillRule, SliversOnTopAndBottomEdges) {
   EXPECT_EQ(covered_pixels(48, 16, {TestTri(px(0), px(10.6), px(40), px(10.6), px(40), px(10.9))}), 0);
 }
 
-TEST(FillRule, VertexExactlyOnACentre) {
+TEST_P(FillRule, VertexExactlyOnACentre) {
   // Right triangle with its corner on centre (2.5, 2.5): top and left edges in, hypotenuse out.
   const TestTri a(px(2.5), px(2.5), px(6.5), px(2.5), px(2.5), px(6.5));
   // Its complement in the square [2.5, 6.5]^2: the hypotenuse is now its left edge.
@@ -275,7 +285,7 @@ TEST(ScanlineVsEdgeFunctions, HundredThousandRandomTriangles) {
   EXPECT_GT(tested, 95000);
 }
 
-TEST(ScanlineVsEdgeFunctions, FullRasterPathMatchesBruteForce) {
+TEST_P(FullRasterPath, MatchesBruteForce) {
   const uint32_t seed = 7u;
   SCOPED_TRACE("seed " + std::to_string(seed));
   RandomTriangles gen(seed);
@@ -331,7 +341,7 @@ void expect_watertight(const Framebuffer& fb, const std::vector<glm::i64vec2>& b
   EXPECT_GT(inside, 0) << what;
 }
 
-TEST(Watertight, Fans) {
+TEST_P(Watertight, Fans) {
   const uint32_t seed = 99u;
   SCOPED_TRACE("seed " + std::to_string(seed));
   std::mt19937 rng(seed);
@@ -376,7 +386,7 @@ TEST(Watertight, Fans) {
   }
 }
 
-TEST(Watertight, JitteredGrids) {
+TEST_P(Watertight, JitteredGrids) {
   const uint32_t seed = 4242u;
   SCOPED_TRACE("seed " + std::to_string(seed));
   std::mt19937 rng(seed);
@@ -444,7 +454,7 @@ TEST(Watertight, JitteredGrids) {
 // ---------------------------------------------------------------------------------------------
 // Invariances
 
-TEST(Invariance, WholePixelTranslationShiftsCoverage) {
+TEST_P(Invariance, WholePixelTranslationShiftsCoverage) {
   const uint32_t seed = 1234u;
   SCOPED_TRACE("seed " + std::to_string(seed));
   RandomTriangles gen(seed);
@@ -496,7 +506,7 @@ std::vector<TestTri> attributed_triangles(uint32_t seed, int n, int w, int h) {
   return tris;
 }
 
-TEST(Invariance, VertexRotationGivesIdenticalBytes) {
+TEST_P(Invariance, VertexRotationGivesIdenticalBytes) {
   const uint32_t seed = 555u;
   SCOPED_TRACE("seed " + std::to_string(seed));
   constexpr int W = 200, H = 150;
@@ -521,7 +531,7 @@ TEST(Invariance, VertexRotationGivesIdenticalBytes) {
   EXPECT_GT(std::unique(colors.begin(), colors.end()) - colors.begin(), 1000);
 }
 
-TEST(Invariance, TileSizesGiveIdenticalBuffers) {
+TEST_P(Invariance, TileSizesGiveIdenticalBuffers) {
   const uint32_t seed = 31337u;
   SCOPED_TRACE("seed " + std::to_string(seed));
   constexpr int W = 333, H = 211;  // not a multiple of any tile size

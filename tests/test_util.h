@@ -8,6 +8,9 @@
 #include <vector>
 
 #include <glm/glm.hpp>
+#include <gtest/gtest.h>
+
+#include "backend.h"
 
 #include "pipeline/draw_state.h"
 #include "pipeline/edge_function.h"
@@ -93,7 +96,27 @@ struct RasterRun {
   BinStats bins;
 };
 
-// Setup, binning (one chunk) and the scalar tile raster, with overdraw counting on.
+// The raster backend raster_triangles() uses: tests parameterized over backends set it (see
+// BackendParamTest below), everything else gets the scalar reference.
+inline Backend& test_backend() {
+  static Backend b = Backend::Scalar;
+  return b;
+}
+
+// A test fixture run once per backend; unsupported ones are skipped with a message.
+class BackendParamTest : public ::testing::TestWithParam<Backend> {
+ protected:
+  void SetUp() override {
+    if (!backend_supported(GetParam())) GTEST_SKIP() << backend_name(GetParam()) << " is not supported by this CPU (" << cpu_isa_summary() << ")";
+    test_backend() = GetParam();
+  }
+  void TearDown() override { test_backend() = Backend::Scalar; }
+};
+inline std::string backend_param_name(const ::testing::TestParamInfo<Backend>& info) { return backend_name(info.param); }
+#define TILERAST_ALL_BACKENDS \
+  ::testing::Values(::tr::Backend::Scalar, ::tr::Backend::Sse41, ::tr::Backend::Avx2, ::tr::Backend::Avx512)
+
+// Setup, binning (one chunk) and the tile raster of test_backend(), with overdraw counting on.
 inline RasterRun raster_triangles(Framebuffer& fb, const std::vector<TestTri>& tris, const RasterOptions& o = {}) {
   fb.enable_overdraw(true);
   const TileGrid grid(fb.width(), fb.height(), o.tile_size);
@@ -128,7 +151,7 @@ inline RasterRun raster_triangles(Framebuffer& fb, const std::vector<TestTri>& t
   for (int tile = 0; tile < grid.count(); ++tile) {
     const BinRange range = bins.range(tile);
     const TileWork work{target, grid.rect(tile), draws.data(), &range, range.count ? 1 : 0, o.clear_color, true};
-    raster_tile_scalar(work, run.counters);
+    backend_raster_fn(test_backend())(work, run.counters);
   }
   return run;
 }
