@@ -73,6 +73,7 @@ TEST(FrameReuse, ReusedFramebufferEqualsFreshOne) {
     Framebuffer reused(spec.width, spec.height);
     RenderSettings settings;
     for (int k = 0; k < 6; ++k) renderer.render(builder.build(spec, k * 37), settings, reused);
+    renderer.render(builder.build(spec, 200), settings, reused);
     // The model moved between frames, so tiles went from covered to empty and back.
     Framebuffer fresh(spec.width, spec.height);
     renderer.render(builder.build(spec, 200), settings, fresh);
