@@ -291,7 +291,7 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
     // 3: primitives, each chunk into its own bins
     auto do_chunk = [&](std::size_t c) {
       const Chunk& ch = chunks[c];
-      bins[c].reset(tiles);
+      bins[c].reset(tiles, ch.end - ch.begin);
       chunk_lines[c].clear();
       PrimitiveOutput out{&bins[c], &chunk_lines[c], &chunk_stats[c]};
       run_primitive_stage(instances[ch.instance].primitive, ch.begin, ch.end, out);

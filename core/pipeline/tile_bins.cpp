@@ -23,9 +23,10 @@ TileRect TileGrid::rect(int tile) const {
   return {x0, y0, std::min(x0 + tile_size, width), std::min(y0 + tile_size, height)};
 }
 
-void ChunkBins::reset(int tile_count) {
+void ChunkBins::reset(int tile_count, std::size_t expected_triangles) {
   used_ = 0;
   entries_.clear();
+  entries_.reserve(expected_triangles + expected_triangles / 4);
   offsets_.assign(static_cast<std::size_t>(tile_count) + 1, 0);
   sorted_.clear();
 }

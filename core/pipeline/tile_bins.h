@@ -26,7 +26,11 @@ struct BinStats {
 
 class ChunkBins {
  public:
-  void reset(int tile_count);
+  // Empties the chunk for a new frame, reserving bin entries for about one per input triangle. The
+  // arena is not presized: most input triangles are culled, and a zero-filled arena of the worst
+  // case would touch memory no frame uses; it grows geometrically, so a scene stops allocating after
+  // its first frames.
+  void reset(int tile_count, std::size_t expected_triangles = 0);
 
   // Room for one triangle of `bytes`; commit() keeps it, otherwise the next reserve reuses it.
   ScreenTriangle* reserve(uint32_t bytes);
