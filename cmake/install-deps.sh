@@ -8,6 +8,9 @@ packages=(
   libglm-dev libtinyobjloader-dev libstb-dev libtbb-dev
   libgtest-dev libbenchmark-dev libcli11-dev
   tmux            # the end-to-end terminal tests run the demo inside tmux
+  # Mesa's llvmpipe through EGL (surfaceless): the side-by-side peer benchmark and its agreement
+  # test (bench/peer); the build skips them cleanly when these are absent.
+  libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev libopengl-dev
 )
 # Extra groups, on request: TILERAST_EXTRA_PACKAGES="clang gnuplot" bash cmake/install-deps.sh
 if [ -n "${TILERAST_EXTRA_PACKAGES:-}" ]; then
