@@ -245,11 +245,10 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
   prepare(scene, settings, fb, stats);
   const int threads = thread_count();
 
-  std::size_t total_tris = 0, total_verts = 0;
+  std::size_t total_tris = 0;
   for (const InstanceWork& w : instances) {
     if (!w.visible) continue;
     total_tris += w.instance->model->mesh.triangle_count();
-    total_verts += w.instance->model->mesh.vertex_count();
   }
   const std::size_t pixels = static_cast<std::size_t>(fb.width()) * fb.height();
   const bool parallel = threads > 1 && (pixels >= kSmallFramePixels || total_tris >= kSmallFrameTriangles);
