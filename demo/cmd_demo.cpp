@@ -112,6 +112,24 @@ ColorMode auto_color_mode(const TerminalEnv& env) {
   return ColorMode::Palette256;
 }
 
+// For the terminal-restore tests: TILERAST_TEST_THROW_AT_FRAME=N throws from the frame loop at
+// frame N, TILERAST_TEST_ABORT_AT_FRAME=N aborts there as a failed debug assertion would.
+void test_failure_hook(long long frame) {
+  static const long long throw_at = [] {
+    const char* v = std::getenv("TILERAST_TEST_THROW_AT_FRAME");
+    return v && *v ? std::atoll(v) : -1LL;
+  }();
+  static const long long abort_at = [] {
+    const char* v = std::getenv("TILERAST_TEST_ABORT_AT_FRAME");
+    return v && *v ? std::atoll(v) : -1LL;
+  }();
+  if (frame == throw_at) throw std::runtime_error("test failure injected at frame " + std::to_string(frame));
+  if (frame == abort_at) {
+    std::fprintf(stderr, "tilerast: assertion failed (injected at frame %lld)\n", frame);
+    std::abort();
+  }
+}
+
 // One of the two frames in flight: the render target and, with the HUD on, the presented image
 // (a HUD row on top of the rendered pixels).
 struct FrameSlot {
@@ -263,12 +281,14 @@ void Demo::handle_input() {
 // Only called while no frame is being presented.
 void Demo::resize_frames() {
   const int px_per_row = glyph_ == Glyph::HalfBlock ? 2 : 1;
-  const int hud_px = hud_ ? px_per_row : 0;
+  int hud_px = hud_ ? px_per_row : 0;
   int w = fixed_w_, h = fixed_h_;
   if (!fixed_size_) {
     std::optional<TerminalSize> ts = term_ ? term_->size() : Terminal::size_of(kOutFd);
     const TerminalSize cells = ts.value_or(TerminalSize{kFallbackCols, kFallbackRows});
     w = cells.cols;
+    // A terminal of one row has no room for the HUD: the image gets the row.
+    if (cells.rows < 2) hud_px = 0;
     h = std::max(1, cells.rows * px_per_row - hud_px);
   }
   for (FrameSlot& s : slots_) s.resize(w, h, hud_px);
@@ -290,7 +310,7 @@ void Demo::render_frame(FrameSlot& slot) {
 }
 
 void Demo::draw_hud() {
-  if (!hud_) return;
+  if (!hud_ || slots_[0].hud_px == 0) return;  // no HUD row (a one-row terminal)
   const FrameStats& s = frame_stats_;
   const int w = slots_[0].fb.width(), h = slots_[0].fb.height();
   char line[512];
@@ -439,6 +459,7 @@ int Demo::run() {
       }
       // The slot was presented two frames ago; that thread was joined before the last start.
       render_frame(slots_[cur]);
+      test_failure_hook(frames_);
       if (!finish_present()) break;
       const bool last = o_.frames > 0 && frames_ + 1 == o_.frames;
       draw_hud();

@@ -1,5 +1,7 @@
 #include "present/console_presenter.h"
 
+#include <climits>
+
 #include <poll.h>
 #include <unistd.h>
 
@@ -149,8 +151,9 @@ void ConsolePresenter::invalidate() {
 }
 
 void ConsolePresenter::draw_text(int col, int row, std::string_view text, uint32_t fg, uint32_t bg) {
-  for (char ch : text) {
-    overlay_.push_back({col++, row, ch, fg, bg});
+  // Characters beyond INT_MAX columns are off every grid; counting to them would overflow.
+  for (std::size_t i = 0; i < text.size() && static_cast<long long>(col) + static_cast<long long>(i) <= INT_MAX; ++i) {
+    overlay_.push_back({static_cast<int>(col + static_cast<long long>(i)), row, text[i], fg, bg});
   }
 }
 

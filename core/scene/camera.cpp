@@ -1,8 +1,28 @@
 #include "scene/camera.h"
 
+#include <cmath>
+
 #include <glm/gtc/matrix_transform.hpp>
 
 namespace tr {
+
+namespace {
+
+// glm::perspectiveRH_NO, operation for operation (the same bits), without its assert on the
+// aspect ratio: in builds without NDEBUG a NaN or epsilon aspect from a caller aborted the
+// program. Any garbage here only makes non-finite clip coordinates, which the pipeline drops.
+glm::mat4 perspective_rh_no(float fovy, float aspect, float z_near, float z_far) {
+  const float tan_half_fovy = std::tan(fovy / 2.0f);
+  glm::mat4 m(0.0f);
+  m[0][0] = 1.0f / (aspect * tan_half_fovy);
+  m[1][1] = 1.0f / tan_half_fovy;
+  m[2][2] = -(z_far + z_near) / (z_far - z_near);
+  m[2][3] = -1.0f;
+  m[3][2] = -(2.0f * z_far * z_near) / (z_far - z_near);
+  return m;
+}
+
+}  // namespace
 
 void Camera::look_at(const glm::vec3& eye, const glm::vec3& target, const glm::vec3& up) {
   eye_ = eye;
@@ -60,7 +80,7 @@ void Camera::update() const {
   if (!dirty_) return;
   view_ = glm::lookAtRH(eye_, target_, up_);
   if (kind_ == Projection::Perspective) {
-    proj_ = glm::perspectiveRH_NO(glm::radians(fov_y_deg_), aspect_, near_, far_);
+    proj_ = perspective_rh_no(glm::radians(fov_y_deg_), aspect_, near_, far_);
   } else {
     float h = ortho_height_ * 0.5f, w = h * aspect_;
     proj_ = glm::orthoRH_NO(-w, w, -h, h, near_, far_);

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <stdexcept>
 #include <streambuf>
 #include <string_view>
@@ -22,6 +23,11 @@ namespace fs = std::filesystem;
 constexpr std::size_t kMaxTriangles = 50'000'000;
 constexpr std::size_t kMaxVertices = std::size_t{1} << 31;
 constexpr std::size_t kMaxMaterials = std::numeric_limits<uint16_t>::max();  // one more for the default
+// OBJ and MTL files are read whole into memory; 50 million faces fit well within this.
+constexpr std::uintmax_t kMaxFileBytes = std::uintmax_t{4} << 30;
+// All textures of one model together (RGBA8): 256 Mi texels = 1 GiB. One texture at the per-side
+// limit uses all of it; textures beyond the budget are refused with a warning (Kd colour used).
+constexpr std::size_t kMaxModelTexels = std::size_t{1} << 28;
 // A file with a thousand broken materials should not bury the user in a thousand lines.
 constexpr std::size_t kMaxWarningLines = 8;
 
@@ -55,6 +61,11 @@ std::string read_whole_file(const std::string& path) {
   const auto status = fs::status(path, ec);
   if (!fs::exists(status)) fail(path, "file not found");
   if (fs::is_directory(status)) fail(path, "is a directory, not an OBJ file");
+  // A FIFO, a terminal or /dev/zero would block or never end.
+  if (!fs::is_regular_file(status)) fail(path, "is not a regular file");
+  if (const auto size = fs::file_size(path, ec); !ec && size > kMaxFileBytes) {
+    fail(path, "file is larger than the limit of " + std::to_string(kMaxFileBytes >> 30) + " GiB");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(path, std::string("cannot open (") + std::strerror(errno) + ")");
   in.seekg(0, std::ios::end);
@@ -114,6 +125,38 @@ PreScan prescan(const std::string& text, const std::string& path) {
   }
   return scan;
 }
+
+// MTL files relative to the OBJ, refused unless they are regular files (tinyobjloader would open
+// a FIFO or a device and block or read forever) and of a sane size.
+class MtlReader : public tinyobj::MaterialReader {
+ public:
+  explicit MtlReader(fs::path dir) : dir_(std::move(dir)) {}
+  bool operator()(const std::string& name, std::vector<tinyobj::material_t>* materials,
+                  std::map<std::string, int>* material_map, std::string* warn, std::string* err) override {
+    const fs::path path = dir_ / name;
+    std::error_code ec;
+    const auto status = fs::status(path, ec);
+    if (!fs::exists(status)) {
+      if (warn) *warn += "Material file [ " + path.string() + " ] not found.\n";
+      return false;
+    }
+    const auto size = fs::is_regular_file(status) ? fs::file_size(path, ec) : 0;
+    if (!fs::is_regular_file(status) || ec || size > kMaxFileBytes) {
+      if (warn) *warn += "Material file [ " + path.string() + " ] is not a regular file of at most 4 GiB; ignored.\n";
+      return false;
+    }
+    std::ifstream in(path, std::ios::binary);
+    if (!in) {
+      if (warn) *warn += "Material file [ " + path.string() + " ] cannot be opened.\n";
+      return false;
+    }
+    tinyobj::LoadMtl(material_map, materials, &in, warn, err);
+    return true;
+  }
+
+ private:
+  fs::path dir_;
+};
 
 // Feeds tinyobjloader from the buffer already in memory, without a copy.
 class MemoryBuffer : public std::streambuf {
@@ -184,7 +227,7 @@ Model load_obj(const std::string& path, LoadWarnings* warnings) {
   {
     MemoryBuffer buf(text);
     std::istream in(&buf);
-    tinyobj::MaterialFileReader mtl_reader(obj_dir.string());
+    MtlReader mtl_reader(obj_dir);
     const bool ok = tinyobj::LoadObj(&attrib, &shapes, &tmaterials, &tw, &te, &in, &mtl_reader,
                                      /*triangulate=*/true, /*default_vcols_fallback=*/false);
     if (!ok) {
@@ -218,6 +261,7 @@ Model load_obj(const std::string& path, LoadWarnings* warnings) {
 
   // Materials, with every texture file loaded at most once per call.
   std::unordered_map<std::string, std::shared_ptr<const Texture>> texture_cache;
+  std::size_t model_texels = 0;
   for (const auto& tm : tmaterials) {
     Material m;
     m.name = tm.name;
@@ -231,7 +275,8 @@ Model load_obj(const std::string& path, LoadWarnings* warnings) {
       auto [it, fresh] = texture_cache.try_emplace(tex_path);
       if (fresh) {
         try {
-          it->second = std::make_shared<const Texture>(load_texture(tex_path));
+          it->second = std::make_shared<const Texture>(load_texture(tex_path, kMaxModelTexels - model_texels));
+          model_texels += it->second->texels.size();
         } catch (const std::exception& e) {
           warn.add(path + ": material '" + tm.name + "': " + e.what() + "; using its Kd colour");
         }

@@ -24,11 +24,13 @@ std::string stb_reason() {
 
 }  // namespace
 
-Texture load_texture(const std::string& path) {
+Texture load_texture(const std::string& path, std::size_t max_texels) {
   std::error_code ec;
   const auto status = std::filesystem::status(path, ec);
   if (!std::filesystem::exists(status)) fail(path, "file not found");
   if (std::filesystem::is_directory(status)) fail(path, "is a directory, not an image");
+  // stb_image would block on a FIFO or read a device forever.
+  if (!std::filesystem::is_regular_file(status)) fail(path, "is not a regular file");
 
   // The header is enough to refuse an enormous image before stb allocates for it.
   int w = 0, h = 0, channels = 0;
@@ -37,6 +39,10 @@ Texture load_texture(const std::string& path) {
   if (w > kMaxTextureSide || h > kMaxTextureSide) {
     fail(path, "image is " + std::to_string(w) + " x " + std::to_string(h) + ", larger than the limit of " +
                    std::to_string(kMaxTextureSide) + " per side");
+  }
+  if (static_cast<std::size_t>(w) * static_cast<std::size_t>(h) > max_texels) {
+    fail(path, "image is " + std::to_string(w) + " x " + std::to_string(h) +
+                   ", more than the texture memory left for this model (" + std::to_string(max_texels) + " texels)");
   }
 
   std::unique_ptr<stbi_uc, void (*)(void*)> data(stbi_load(path.c_str(), &w, &h, &channels, 4), stbi_image_free);

@@ -1,5 +1,6 @@
 #pragma once
 // An RGBA8 texture, row 0 at the top (as in the image file). Sampling uses v = 0 at the bottom row.
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -18,8 +19,10 @@ struct Texture {
 };
 
 // Loads PNG/JPEG/TGA/BMP... through stb_image, converted to RGBA8.
-// Throws std::runtime_error("<path>: <reason>") when the file is missing, unreadable or too large.
-Texture load_texture(const std::string& path);
+// Throws std::runtime_error("<path>: <reason>") when the file is missing, not a regular file,
+// unreadable, larger than kMaxTextureSide per side or than max_texels in all (both checked from
+// the header, before decoding).
+Texture load_texture(const std::string& path, std::size_t max_texels = std::size_t(kMaxTextureSide) * kMaxTextureSide);
 
 // The canonical checker of SCENES.md: 256 x 256, 32 x 32 squares, white where (tx/32 + ty/32) is
 // even, else RGB (64, 64, 64).
