@@ -15,7 +15,6 @@
 #include <thread>
 
 #include <glm/gtc/matrix_inverse.hpp>
-#include <oneapi/tbb/enumerable_thread_specific.h>
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/task_arena.h>
 
@@ -100,7 +99,7 @@ struct Renderer::Impl {
   std::vector<std::vector<LineSegment>> chunk_lines;
   std::vector<uint32_t> tile_order, tile_weight;
   std::vector<RasterCounters> tile_counters;
-  tbb::enumerable_thread_specific<std::vector<BinRange>> tile_ranges;
+  std::vector<std::vector<BinRange>> thread_ranges;  // per arena slot: the tile being rastered's bins
 
   int thread_count() const {
     const int hw = std::max(1u, std::thread::hardware_concurrency());
@@ -264,6 +263,9 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
   if (bins.size() < chunks.size()) bins.resize(chunks.size());
   chunk_stats.assign(chunks.size(), FrameStats{});
   if (chunk_lines.size() < chunks.size()) chunk_lines.resize(chunks.size());
+  // Reserved up front (one slot per arena thread) so the tile pass never allocates.
+  thread_ranges.resize(static_cast<std::size_t>(threads));
+  for (std::vector<BinRange>& r : thread_ranges) r.reserve(chunks.size());
 
   const TileGrid grid(fb.width(), fb.height(), tile_size(fb.width(), fb.height()));
   const int tiles = grid.count();
@@ -320,7 +322,7 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
     std::vector<uint8_t>& clean = fb.clean_tiles(grid.tile_size, tiles, scene.clear_color);
     auto do_tile = [&](int t) {
       if (tile_weight[t] == 0 && clean[t]) return;  // already exactly the clear state
-      std::vector<BinRange>& ranges = tile_ranges.local();
+      std::vector<BinRange>& ranges = thread_ranges[parallel ? tbb::this_task_arena::current_thread_index() : 0];
       ranges.clear();
       for (std::size_t c = 0; c < chunks.size(); ++c) {
         const BinRange r = bins[c].range(t);

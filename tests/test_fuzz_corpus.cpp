@@ -42,10 +42,5 @@ TEST(FuzzCorpus, ObjLoader) { replay("obj_loader", fuzz::obj_loader); }
 TEST(FuzzCorpus, Frame) { replay("frame", fuzz::frame); }
 TEST(FuzzCorpus, Presenter) { replay("presenter", fuzz::presenter); }
 
-// Inputs that still fail (UBSan) in files being reworked elsewhere; each moves to fuzz/corpus/
-// and this test goes away once fixed. setup-cpp-54-int32-edge-overflow: core/pipeline/setup.cpp
-// subtracts snapped int32 coordinates (t.x[1] - t.x[0]) that can be 2^31 apart.
-TEST(FuzzCorpus, DISABLED_PendingFrame) { replay("../corpus-pending/frame", fuzz::frame); }
-
 }  // namespace
 }  // namespace tr

@@ -128,9 +128,10 @@ TEST(HostileRegressions, CameraWithNanAspectRendersNothingInsteadOfAborting) {
     Framebuffer fb(16, 16);
     Renderer r;
     r.render(s, RenderSettings{}, fb);
-    if (std::isnan(aspect))
+    if (std::isnan(aspect)) {
       for (int y = 0; y < 16; ++y)
         for (int x = 0; x < 16; ++x) ASSERT_EQ(fb.pixel(x, y), s.clear_color);
+    }
   }
 }
 

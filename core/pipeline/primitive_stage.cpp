@@ -142,7 +142,15 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
       c.var[k] = vb.varyings(i2)[k];
     }
     const int n = clip_triangle(a, b, c, (c0 | c1 | c2) & kOutClip, p.guard, nvar, poly);
-    for (int k = 0; k < n; ++k) projected[k] = project_vertex(poly[k].pos, p.setup.viewport, p.setup.perspective);
+    bool projected_ok = true;
+    for (int k = 0; k < n; ++k) {
+      projected[k] = project_vertex(poly[k].pos, p.setup.viewport, p.setup.perspective);
+      projected_ok = projected_ok && projection_in_range(projected[k]);
+    }
+    if (!projected_ok) {  // a degenerate projection (w = 0 on the clip volume's edge): nothing to draw
+      ++st.dropped_invalid;
+      continue;
+    }
     bool any = false, any_empty = false;
     for (int k = 1; k + 1 < n; ++k) {
       const SetupInput in{{projected[0], projected[k], projected[k + 1]}, {poly[0].var, poly[k].var, poly[k + 1].var}};

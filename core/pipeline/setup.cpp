@@ -51,8 +51,8 @@ SetupResult setup_triangle(const SetupInput& in, const SetupParams& p, ScreenTri
   // box's top-left pixel corner), solved in double from the snapped positions. The solve's
   // coefficients are shared by every attribute: dx = da1 * kx1 + da2 * kx2, dy = da1 * ky1 + da2 * ky2.
   const double px0 = t.x[0] / double(kSubpixelOne) - bx0, py0 = t.y[0] / double(kSubpixelOne) - by0;
-  const double e1x = (t.x[1] - t.x[0]) / double(kSubpixelOne), e1y = (t.y[1] - t.y[0]) / double(kSubpixelOne);
-  const double e2x = (t.x[2] - t.x[0]) / double(kSubpixelOne), e2y = (t.y[2] - t.y[0]) / double(kSubpixelOne);
+  const double e1x = (double(t.x[1]) - t.x[0]) / kSubpixelOne, e1y = (double(t.y[1]) - t.y[0]) / kSubpixelOne;
+  const double e2x = (double(t.x[2]) - t.x[0]) / kSubpixelOne, e2y = (double(t.y[2]) - t.y[0]) / kSubpixelOne;
   const double inv_det = 1.0 / (e1x * e2y - e2x * e1y);
   const double kx1 = e2y * inv_det, kx2 = -e1y * inv_det, ky1 = -e2x * inv_det, ky2 = e1x * inv_det;
   auto solve = [&](double a0, double a1, double a2) {

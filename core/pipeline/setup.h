@@ -22,14 +22,23 @@ struct ProjectedVertex {
 };
 
 // Requires a finite position with w > 0 inside the guard band (the clipper guarantees it).
+// Inside the guard band a projected coordinate is within kGuardBandPixels + kMaxFrameSide (24,576)
+// pixels of the origin. Beyond this bound (w at or near 0, denormals, rounding at the guard planes
+// of a degenerate camera) the vertex is unusable and snapping it could overflow 32 bits.
+inline constexpr float kMaxProjectedPixels = 32768.0f;
+
+inline bool projection_in_range(const ProjectedVertex& v) { return v.x != INT32_MIN && v.y != INT32_MIN; }
+
+// Snaps the vertex; a coordinate out of range (or NaN) gives INT32_MIN, see projection_in_range.
 inline ProjectedVertex project_vertex(const glm::vec4& clip, const Viewport& vp, bool perspective) {
   const float inv_w = 1.0f / clip.w;
   const float nx = clip.x * inv_w, ny = clip.y * inv_w, nz = clip.z * inv_w;
   const float sx = (nx * 0.5f + 0.5f) * static_cast<float>(vp.width);
   const float sy = (0.5f - ny * 0.5f) * static_cast<float>(vp.height);
   ProjectedVertex v;
-  v.x = static_cast<int32_t>(std::lrint(sx * static_cast<float>(kSubpixelOne)));
-  v.y = static_cast<int32_t>(std::lrint(sy * static_cast<float>(kSubpixelOne)));
+  const bool in_range = std::fabs(sx) < kMaxProjectedPixels && std::fabs(sy) < kMaxProjectedPixels;  // false for NaN
+  v.x = in_range ? static_cast<int32_t>(std::lrint(sx * static_cast<float>(kSubpixelOne))) : INT32_MIN;
+  v.y = in_range ? static_cast<int32_t>(std::lrint(sy * static_cast<float>(kSubpixelOne))) : INT32_MIN;
   v.inv_w = perspective ? inv_w : 1.0f;
   v.depth = perspective ? inv_w : 1.0f - (nz * 0.5f + 0.5f);
   return v;

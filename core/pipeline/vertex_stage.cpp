@@ -34,7 +34,10 @@ void run_vertex_stage(const Mesh& mesh, const VertexStageParams& p, std::size_t 
     uint32_t code = kVertexInvalid;
     if (finite) {
       code = outcode(clip, p.guard);
-      if ((code & kOutClip) == 0) out.screen[v] = project_vertex(clip, p.viewport, p.perspective);
+      if ((code & kOutClip) == 0) {
+        out.screen[v] = project_vertex(clip, p.viewport, p.perspective);
+        if (!projection_in_range(out.screen[v])) code = kVertexInvalid;
+      }
     }
     out.outcode[v] = code;
   }
