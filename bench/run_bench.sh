@@ -1,20 +1,53 @@
 #!/usr/bin/env bash
-# Builds the release preset, runs the whole benchmark suite with fixed settings and prints the
-# per-scene table. 3 repetitions x >= 1 s per benchmark: about 6 minutes on 2 cores (under 15).
-# Extra arguments go to tilerast_bench (e.g. --benchmark_filter='Scene/').
+# Builds the release preset, runs the whole benchmark suite with fixed settings, writes the JSON
+# (build/bench.json), prints the Markdown tables (bench/bench_table.py) and plots frame time against
+# triangle count (build/bench-scaling.png, bench/bench_plot.py, needs gnuplot).
+#
+#   bench/run_bench.sh [--peer] [tilerast_bench arguments...]
+#
+# 3 repetitions of every benchmark: >= 1 s each for Scene/, Fillrate/, Stage/, Present/, and
+# >= 0.3 s each for Scaling/ (set in bench_scaling.cpp). The whole suite takes about 10 minutes on
+# 2 cores (the README's Performance section gives the measured time); under 15.
+# --peer: afterwards, tilerast_peer --threads 2 --frames 20 (tilerast against Mesa's llvmpipe on the
+# canonical scenes), when it was built (needs EGL + libOpenGL).
+# Extra arguments go to tilerast_bench (e.g. --benchmark_filter='Scene/|Scaling/').
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+peer=0
+args=()
+for a in "$@"; do
+  if [[ "$a" == "--peer" ]]; then peer=1; else args+=("$a"); fi
+done
+
 cmake --preset release
-cmake --build --preset release
+cmake --build --preset release --target tilerast_bench
+if [[ $peer == 1 ]]; then
+  cmake --build --preset release --target tilerast_peer || echo "tilerast_peer did not build; --peer will be skipped"
+fi
 
 mkdir -p build
+echo "load before: $(uptime)"
+start=$(date +%s)
 ./build/release/bench/tilerast_bench \
   --benchmark_repetitions=3 \
   --benchmark_min_time=1.0 \
   --benchmark_report_aggregates_only=false \
   --benchmark_out=build/bench.json \
   --benchmark_out_format=json \
-  "$@"
+  "${args[@]+"${args[@]}"}"
+end=$(date +%s)
+echo "suite: $((end - start)) s; load after: $(uptime)"
+echo
 
 python3 bench/bench_table.py build/bench.json
+python3 bench/bench_plot.py build/bench.json build/bench-scaling.png
+
+if [[ $peer == 1 ]]; then
+  echo
+  if [[ -x build/release/bench/peer/tilerast_peer ]]; then
+    ./build/release/bench/peer/tilerast_peer --threads 2 --frames 20
+  else
+    echo "tilerast_peer was not built (EGL/libOpenGL missing); peer comparison skipped"
+  fi
+fi
