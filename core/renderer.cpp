@@ -15,14 +15,13 @@
 #include <thread>
 
 #include <glm/gtc/matrix_inverse.hpp>
-#include <oneapi/tbb/parallel_for.h>
-#include <oneapi/tbb/task_arena.h>
 
 #include "pipeline/fixed_point.h"
 #include "pipeline/lines.h"
 #include "pipeline/primitive_stage.h"
 #include "pipeline/tile_bins.h"
 #include "pipeline/vertex_stage.h"
+#include "util/worker_pool.h"
 
 namespace tr {
 namespace {
@@ -88,7 +87,7 @@ bool sphere_outside(const std::array<glm::vec4, 6>& planes, const BoundingSphere
 struct Renderer::Impl {
   RendererConfig config;
   RasterTileFn raster = raster_tile_scalar;
-  tbb::task_arena arena;
+  WorkerPool pool{1};
 
   std::vector<InstanceWork> instances;
   std::vector<DrawState> draws;
@@ -99,21 +98,18 @@ struct Renderer::Impl {
   std::vector<std::vector<LineSegment>> chunk_lines;
   std::vector<uint32_t> tile_order, tile_weight;
   std::vector<RasterCounters> tile_counters;
-  std::vector<std::vector<BinRange>> thread_ranges;  // per arena slot: the tile being rastered's bins
+  std::vector<std::vector<BinRange>> thread_ranges;  // per pool slot: the tile being rastered's bins
 
   int thread_count() const {
     const int hw = std::max(1u, std::thread::hardware_concurrency());
     return config.threads > 0 ? config.threads : hw;
   }
 
-  void reset_arena() {
-    arena.terminate();
-    arena.initialize(thread_count());
-  }
+  void reset_pool() { pool.resize(thread_count()); }
 
   template <class F>
   void run(bool parallel, F&& f) {
-    if (parallel) arena.execute(f);
+    if (parallel) pool.run(f);
     else f();
   }
 
@@ -263,7 +259,7 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
   if (bins.size() < chunks.size()) bins.resize(chunks.size());
   chunk_stats.assign(chunks.size(), FrameStats{});
   if (chunk_lines.size() < chunks.size()) chunk_lines.resize(chunks.size());
-  // Reserved up front (one slot per arena thread) so the tile pass never allocates.
+  // Reserved up front (one slot per pool thread) so the tile pass never allocates.
   thread_ranges.resize(static_cast<std::size_t>(threads));
   for (std::vector<BinRange>& r : thread_ranges) r.reserve(chunks.size());
 
@@ -278,8 +274,9 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
         if (!w.visible) continue;
         const std::size_t n = w.instance->model->mesh.vertex_count();
         if (parallel) {
-          tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kVertexBlock),
-                            [&](const tbb::blocked_range<std::size_t>& r) { body(w, r.begin(), r.end()); });
+          pool.for_each((n + kVertexBlock - 1) / kVertexBlock, [&](std::size_t b, int) {
+            body(w, b * kVertexBlock, std::min(n, (b + 1) * kVertexBlock));
+          });
         } else {
           body(w, 0, n);
         }
@@ -299,10 +296,7 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
       bins[c].finalize(tiles);
     };
     if (parallel) {
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks.size(), 1),
-                        [&](const tbb::blocked_range<std::size_t>& r) {
-                          for (std::size_t c = r.begin(); c < r.end(); ++c) do_chunk(c);
-                        }, tbb::simple_partitioner());
+      pool.for_each(chunks.size(), [&](std::size_t c, int) { do_chunk(c); });
     } else {
       for (std::size_t c = 0; c < chunks.size(); ++c) do_chunk(c);
     }
@@ -320,9 +314,9 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
     tile_counters.assign(tiles, RasterCounters{});
     const RasterTarget target{fb.renderer_color(), fb.renderer_depth(), fb.renderer_overdraw(), fb.stride()};
     std::vector<uint8_t>& clean = fb.clean_tiles(grid.tile_size, tiles, scene.clear_color);
-    auto do_tile = [&](int t) {
+    auto do_tile = [&](int t, int slot) {
       if (tile_weight[t] == 0 && clean[t]) return;  // already exactly the clear state
-      std::vector<BinRange>& ranges = thread_ranges[parallel ? tbb::this_task_arena::current_thread_index() : 0];
+      std::vector<BinRange>& ranges = thread_ranges[static_cast<std::size_t>(slot)];
       ranges.clear();
       for (std::size_t c = 0; c < chunks.size(); ++c) {
         const BinRange r = bins[c].range(t);
@@ -333,12 +327,9 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
       clean[t] = ranges.empty();
     };
     if (parallel) {
-      tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1),
-                        [&](const tbb::blocked_range<int>& r) {
-                          for (int i = r.begin(); i < r.end(); ++i) do_tile(static_cast<int>(tile_order[i]));
-                        }, tbb::simple_partitioner());
+      pool.for_each(static_cast<std::size_t>(tiles), [&](std::size_t i, int slot) { do_tile(static_cast<int>(tile_order[i]), slot); });
     } else {
-      for (int i = 0; i < tiles; ++i) do_tile(static_cast<int>(tile_order[i]));
+      for (int i = 0; i < tiles; ++i) do_tile(static_cast<int>(tile_order[i]), 0);
     }
   });
 
@@ -367,7 +358,7 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
 Renderer::Renderer(const RendererConfig& config) : impl_(std::make_unique<Impl>()) {
   impl_->config = config;
   set_backend(config.backend);
-  impl_->reset_arena();
+  impl_->reset_pool();
 }
 
 Renderer::~Renderer() = default;
@@ -388,7 +379,7 @@ void Renderer::set_backend(Backend b) {
 void Renderer::set_threads(int threads) {
   if (threads < 0) throw std::invalid_argument("thread count must be >= 0");
   impl_->config.threads = threads;
-  impl_->reset_arena();
+  impl_->reset_pool();
 }
 
 void Renderer::set_tile_size(int tile_size) {

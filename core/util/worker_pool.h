@@ -1,0 +1,79 @@
+#pragma once
+// How the renderer spreads a stage over its threads: `for_each(n, body)` calls body(i, slot) for
+// every i in [0, n), in any order, each i once, `slot` in [0, threads) naming the calling thread (for
+// per-thread scratch). Items are handed out one at a time, so the order of the work list is the
+// order work starts in (the tile pass lists its heaviest tiles first).
+//
+// Normally oneTBB, inside one task arena of the configured size. Built with TILERAST_STD_THREADS
+// (the ThreadSanitizer preset), it forks plain std::threads instead: Debian's oneTBB library is not
+// instrumented, so TSan cannot see its synchronization and would report its hand-offs as races;
+// with std::thread and std::atomic every hand-off is visible, and a real race in the renderer's
+// stages is reported as such. Both run the same bodies over the same items.
+#include <atomic>
+#include <cstddef>
+#include <thread>
+#include <vector>
+
+#ifndef TILERAST_STD_THREADS
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/partitioner.h>
+#include <oneapi/tbb/task_arena.h>
+#endif
+
+namespace tr {
+
+class WorkerPool {
+ public:
+  explicit WorkerPool(int threads) { resize(threads); }
+
+  void resize(int threads) {
+    threads_ = threads < 1 ? 1 : threads;
+#ifndef TILERAST_STD_THREADS
+    arena_.terminate();
+    arena_.initialize(threads_);
+#endif
+  }
+  int threads() const { return threads_; }
+
+  // Runs f() on the pool's threads (TBB: inside the arena, so stages use only its threads).
+  template <class F>
+  void run(F&& f) {
+#ifndef TILERAST_STD_THREADS
+    arena_.execute(f);
+#else
+    f();
+#endif
+  }
+
+  // Inside run(): body(i, slot) for every i in [0, n).
+  template <class Body>
+  void for_each(std::size_t n, Body&& body) {
+#ifndef TILERAST_STD_THREADS
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, n, 1),
+        [&](const tbb::blocked_range<std::size_t>& r) {
+          const int slot = tbb::this_task_arena::current_thread_index();
+          for (std::size_t i = r.begin(); i < r.end(); ++i) body(i, slot);
+        },
+        tbb::simple_partitioner());
+#else
+    std::atomic<std::size_t> next{0};
+    auto work = [&](int slot) {
+      for (std::size_t i; (i = next.fetch_add(1)) < n;) body(i, slot);
+    };
+    std::vector<std::thread> helpers;
+    for (int s = 1; s < threads_; ++s) helpers.emplace_back(work, s);
+    work(0);
+    for (std::thread& t : helpers) t.join();
+#endif
+  }
+
+ private:
+  int threads_ = 1;
+#ifndef TILERAST_STD_THREADS
+  tbb::task_arena arena_;
+#endif
+};
+
+}  // namespace tr
