@@ -1,12 +1,13 @@
 // `tilerast demo` gives the terminal back on every way out, checked in a real terminal emulator:
-// tmux on a private socket (one server per test, killed in TearDown). Each case runs the demo from
-// a small shell script inside a pane; the script records `stty -g` before and `stty -g` / `stty -a`
-// and the exit status after. The test delivers the event (a signal, an injected failure, a closed
-// pipe, a tiny or resized pane, a refused environment) and then checks: the demo ended within a
-// bounded wait, the tty modes are the ones from before (cooked: icanon and echo), the pane is on
-// the main screen with the cursor shown, and the exit status is what README "Terminal" promises.
-// Everything the pane received is logged with pipe-pane, to tell whether the alternate screen was
-// ever entered. The tests after test_demo_tmux.cpp's SIGTERM/SIGINT/q cases cover the rest.
+// tmux on a private socket in the test's temporary directory (one server per test, killed in
+// TearDown). Each case runs the demo from a small shell script inside a pane; the script records
+// `stty -g` before, and `stty -g`, `stty -a` and the exit status after. The test delivers the
+// event (a signal, an injected failure, a closed pipe, a tiny or resized pane, a refused
+// environment) and checks: the demo ended within a bounded wait, the tty modes are the ones from
+// before (cooked: icanon and echo), the pane is on the main screen with the cursor shown, and the
+// exit status is what README "Terminal" promises. Everything the pane received is logged with
+// pipe-pane, to tell whether the alternate screen was ever entered and that nothing was drawn
+// after it was left. q, SIGTERM and SIGINT are covered by test_demo_tmux.cpp.
 #include <signal.h>
 #include <sys/stat.h>
 #include <sys/types.h>
@@ -91,10 +92,11 @@ class TerminalRestore : public ::testing::Test {
     char tmpl[] = "/tmp/tilerast-restore-test-XXXXXX";
     ASSERT_NE(::mkdtemp(tmpl), nullptr);
     dir_ = tmpl;
-    const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
     // No status line: the pane is exactly the size asked for (1x1 included).
     std::ofstream(dir_ + "/tmux.conf") << "set -g status off\n";
-    tmux_ = "tmux -f " + dir_ + "/tmux.conf -L tilerast-restore-" + std::to_string(::getpid()) + "-" + info->name();
+    // A private server per test: its socket lives in the test's own directory (tmux -L would
+    // leave one per test in /tmp/tmux-UID), so parallel runs cannot meet.
+    tmux_ = "tmux -f " + dir_ + "/tmux.conf -S " + dir_ + "/tmux.sock";
     bin_ = TILERAST_BINARY;
   }
   void TearDown() override {
@@ -184,6 +186,16 @@ class TerminalRestore : public ::testing::Test {
     const std::size_t at = log.rfind("\x1b[?1049");
     return at == std::string::npos || at + 7 >= log.size() ? "none" : log.substr(at + 7, 1);
   }
+  // Left the alternate screen last, and nothing drawn after that (a frame still being written by
+  // the presenting thread would bring escape sequences; the script only prints plain text).
+  void expect_left_cleanly() {
+    EXPECT_EQ(last_alternate_switch(), "l");
+    const std::string log = pane_log();
+    const std::size_t at = log.rfind("\x1b[?1049l");
+    if (at == std::string::npos) return;
+    const std::string rest = log.substr(at + 8);
+    EXPECT_EQ(rest.find('\x1b'), std::string::npos) << "escape sequences after the restore: " << ::testing::PrintToString(rest);
+  }
 
   // A signal delivered to the running demo.
   void signal_case(int sig) {
@@ -198,7 +210,7 @@ class TerminalRestore : public ::testing::Test {
     EXPECT_FALSE(process_alive(pid));
     EXPECT_NE(exit_status(), 0) << err();
     expect_restored();
-    EXPECT_EQ(last_alternate_switch(), "l");
+    expect_left_cleanly();
   }
 
   std::string dir_, tmux_, bin_;
@@ -231,7 +243,7 @@ TEST_F(TerminalRestore, ExceptionInTheLoopPrintsTheErrorOnTheMainScreen) {
   ASSERT_TRUE(wait_exit()) << "no exit after the injected exception";
   EXPECT_EQ(exit_status(), 1);
   expect_restored();
-  EXPECT_EQ(last_alternate_switch(), "l");
+  expect_left_cleanly();
   const std::string screen = capture();
   EXPECT_NE(screen.find("tilerast: error: test failure injected at frame 5"), std::string::npos) << screen;
 }
@@ -243,7 +255,7 @@ TEST_F(TerminalRestore, AbortRestoresThenDiesOfSigabrt) {
   EXPECT_NE(err().find("assertion failed (injected at frame 5)"), std::string::npos) << err();
   EXPECT_EQ(exit_status(), 128 + SIGABRT) << err();
   expect_restored();
-  EXPECT_EQ(last_alternate_switch(), "l");
+  expect_left_cleanly();
 }
 
 TEST_F(TerminalRestore, ClosedPipeEndsPromptlyAndLeavesTheTerminalAlone) {
@@ -276,7 +288,7 @@ class TerminalRestoreTiny : public TerminalRestore {
     EXPECT_FALSE(process_alive(pid));
     EXPECT_EQ(exit_status(), 0) << err();
     expect_restored();
-    EXPECT_EQ(last_alternate_switch(), "l");
+    expect_left_cleanly();
   }
 };
 
