@@ -59,7 +59,7 @@ struct FrameTimer {
       const auto t0 = std::chrono::steady_clock::now();
       renderer.render(scene, settings, fb, &stats);
       seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      benchmark::DoNotOptimize(fb.color_row(0));
+      benchmark::DoNotOptimize(fb.view().pixels);  // (const access: a mutable one would forget the clear tiles)
       frames += 1;
       triangles += double(stats.triangles_submitted);
       shaded += double(stats.pixels_shaded);

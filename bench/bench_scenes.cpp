@@ -43,7 +43,9 @@ SceneBuilder& builder() {
 // ---------------------------------------------------------------------------------------------
 // Scene/<scene>/<backend>/threads:<n>
 
-void scene_frames(benchmark::State& state, const SceneSpec* spec, Backend backend, int threads) {
+// full_clear: forget which tiles are already clear before every frame, so every tile is rewritten
+// (what a renderer without that bookkeeping, or a freshly allocated target, costs).
+void scene_frames(benchmark::State& state, const SceneSpec* spec, Backend backend, int threads, bool full_clear) {
   Scene scene = builder().build(*spec, 0);
   const bool turns = spec->mesh != "procedural:quads64";  // quads-64 has no rotation
   Renderer renderer(RendererConfig{backend, threads, 0});
@@ -57,10 +59,11 @@ void scene_frames(benchmark::State& state, const SceneSpec* spec, Backend backen
   for (auto _ : state) {
     if (turns) scene.instances[0].transform.rotation_deg.y = static_cast<float>(frame % 360);
     ++frame;
+    if (full_clear) fb.forget_clean_tiles();
     const auto t0 = std::chrono::steady_clock::now();
     renderer.render(scene, settings, fb, &stats);
     seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    benchmark::DoNotOptimize(fb.color_row(0));
+    benchmark::DoNotOptimize(fb.view().pixels);  // (const access: a mutable one would forget the clear tiles)
     triangles += double(stats.triangles_submitted);
     shaded += double(stats.pixels_shaded);
     drawn += double(stats.drawn);
@@ -102,7 +105,7 @@ void raster_benchmark(benchmark::State& state, PreparedFrame& frame, Backend bac
   RasterCounters counters;
   for (auto _ : state) {
     frame.raster(fn, counters);
-    benchmark::DoNotOptimize(frame.fb.color_row(0));
+    benchmark::DoNotOptimize(frame.fb.view().pixels);
   }
   using C = benchmark::Counter;
   const double iters = double(state.iterations());
@@ -364,11 +367,16 @@ const bool registered = [] {
     for (Backend b : backends) {
       for (int t : thread_counts()) {
         benchmark::RegisterBenchmark(("Scene/" + spec.name + "/" + backend_name(b) + "/threads:" + std::to_string(t)).c_str(),
-                                     scene_frames, &spec, b, t)
+                                     scene_frames, &spec, b, t, false)
             ->UseRealTime()
             ->Unit(benchmark::kMillisecond);
       }
     }
+    const Backend best = backends.back();
+    benchmark::RegisterBenchmark(("SceneFullClear/" + spec.name + "/" + backend_name(best) + "/threads:2").c_str(),
+                                 scene_frames, &spec, best, 2, true)
+        ->UseRealTime()
+        ->Unit(benchmark::kMillisecond);
   }
   for (Backend b : backends) {
     for (int area : {10, 25, 50, 100, 250, 500}) {
