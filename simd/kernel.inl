@@ -15,6 +15,9 @@ namespace {
 
 constexpr float kInv255 = 1.0f / 255.0f;
 
+// How many bin entries ahead the tile loop prefetches triangles (a few hundred cycles of work each).
+constexpr uint32_t kPrefetchAhead = 16;
+
 // Triangles whose other vertices lie within 64 pixels (2^14 fixed-point units) of v0 in x and below
 // it in y use 32-bit edge functions. Then |a| = |dy| <= 2^14 and |b| = |dx| <= 2^15, and every pixel
 // centre evaluated (the bbox, widened by at most 15 pixels to whole lane groups) is within
@@ -332,6 +335,11 @@ void raster_tile(const TileWork& work, RasterCounters& counters) {
   for (int b = 0; b < work.bin_count; ++b) {
     const BinRange& bin = work.bins[b];
     for (uint32_t i = 0; i < bin.count; ++i) {
+      // A tile's triangles are wherever setup put them in the chunk's arena; when the triangles of
+      // a tile are far apart in submission order each one is a cache miss, so fetch ahead.
+      if (i + kPrefetchAhead < bin.count) {
+        __builtin_prefetch(bin.arena + static_cast<std::size_t>(bin.refs[i + kPrefetchAhead] & ~kBinFullTile) * 16u);
+      }
       const uint32_t ref = bin.refs[i];
       const ScreenTriangle* t =
           reinterpret_cast<const ScreenTriangle*>(bin.arena + static_cast<std::size_t>(ref & ~kBinFullTile) * 16u);
