@@ -23,47 +23,16 @@
 #include "present/console_presenter.h"
 #include "present/png_writer.h"
 
+#include "shell_util.h"
+
 namespace tr {
 namespace {
 
-std::string read_text(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-bool exists(const std::string& path) {
-  struct stat st {};
-  return ::stat(path.c_str(), &st) == 0;
-}
-
-std::string trim(std::string s) {
-  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
-  return s;
-}
-
-// Runs a shell command and returns its standard output.
-std::string run_output(const std::string& cmd, int* status = nullptr) {
-  std::string out;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return out;
-  char buf[4096];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  const int st = ::pclose(p);
-  if (status) *status = st;
-  return out;
-}
-
-bool wait_until(const std::function<bool()>& ready, int timeout_ms) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-  while (std::chrono::steady_clock::now() < end) {
-    if (ready()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  return ready();
-}
+using test::exists;
+using test::read_text;
+using test::run_output;
+using test::trim;
+using test::wait_until;
 
 // The pixels a capture shows: each cell is two pixels (U+2580: fg on top, bg below; a space: bg
 // twice). Colours come from SGR 38;2 / 48;2 (and 38;5 / 48;5), in any grouping, with resets

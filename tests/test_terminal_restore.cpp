@@ -27,49 +27,19 @@
 #include <thread>
 #include <vector>
 
+#include "shell_util.h"
+
 namespace tr {
 namespace {
 
 // Bound of every wait for the demo (start, exit): a hang fails the test instead of blocking it.
 constexpr int kWaitMs = 10000;
 
-std::string read_text(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-bool exists(const std::string& path) {
-  struct stat st {};
-  return ::stat(path.c_str(), &st) == 0;
-}
-
-std::string trim(std::string s) {
-  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
-  return s;
-}
-
-// Runs a shell command and returns its standard output.
-std::string run_output(const std::string& cmd) {
-  std::string out;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return out;
-  char buf[4096];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  ::pclose(p);
-  return out;
-}
-
-bool wait_until(const std::function<bool()>& ready, int timeout_ms) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-  while (std::chrono::steady_clock::now() < end) {
-    if (ready()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  return ready();
-}
+using test::exists;
+using test::read_text;
+using test::run_output;
+using test::trim;
+using test::wait_until;
 
 std::vector<std::string> words(const std::string& s) {
   std::vector<std::string> w;
