@@ -9,36 +9,24 @@ import json
 import os
 import re
 import shutil
-import statistics
 import subprocess
 import sys
 import tempfile
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_table import collect_medians  # noqa: E402
+
 NAME = re.compile(r"^Scaling/triangles/([^/]+)/threads:(\d+)/tris:(\d+)$")
 SUFFIX = re.compile(r"(/(?:min_time:[^/]+|real_time|manual_time|repeats:\d+|iterations:\d+))+$")
 BACKENDS = ["scalar", "sse41", "avx2", "avx512"]
-UNIT_MS = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}
 
 
 def load(path):
     with open(path) as f:
         data = json.load(f)
-    runs, medians = {}, {}
-    for b in data.get("benchmarks", []):
-        m = NAME.match(SUFFIX.sub("", b.get("run_name", b["name"])))
-        if not m:
-            continue
-        key = (m.group(1), int(m.group(2)), int(m.group(3)))
-        ms = b.get("ms_per_frame")
-        if ms is None:
-            ms = b["real_time"] * UNIT_MS[b.get("time_unit", "ns")]
-        if b.get("run_type") == "aggregate":
-            if b.get("aggregate_name") == "median":
-                medians[key] = ms
-        else:
-            runs.setdefault(key, []).append(ms)
-    for key, values in runs.items():
-        medians.setdefault(key, statistics.median(values))
+    medians, _ = collect_medians(data.get("benchmarks", []), NAME,
+                                 lambda m: (m.group(1), int(m.group(2)), int(m.group(3))),
+                                 lambda b: SUFFIX.sub("", b.get("run_name", b["name"])))
     return data, medians
 
 

@@ -27,15 +27,16 @@ def to_ms(value, unit):
     return value * {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}[unit]
 
 
-def main(path, scene_only=False):
-    with open(path) as f:
-        data = json.load(f)
+def collect_medians(benchmarks, pattern, key_of, name_of=lambda b: b.get("run_name", b["name"])):
+    """Median ms per frame for every benchmark whose name matches `pattern`, keyed by
+    key_of(match): the median aggregate where the file has one, else the median of the runs.
+    Returns (medians, keys in first-seen order)."""
     runs, medians, order = {}, {}, []
-    for b in data.get("benchmarks", []):
-        m = NAME.match(b.get("run_name", b["name"]))
+    for b in benchmarks:
+        m = pattern.match(name_of(b))
         if not m:
             continue
-        key = (m.group(1), m.group(2), int(m.group(3)))
+        key = key_of(m)
         if key not in runs and key not in medians:
             order.append(key)
         ms = b.get("ms_per_frame")
@@ -48,6 +49,14 @@ def main(path, scene_only=False):
             runs.setdefault(key, []).append(ms)
     for key, values in runs.items():
         medians.setdefault(key, statistics.median(values))
+    return medians, order
+
+
+def main(path, scene_only=False):
+    with open(path) as f:
+        data = json.load(f)
+    medians, order = collect_medians(data.get("benchmarks", []), NAME,
+                                     lambda m: (m.group(1), m.group(2), int(m.group(3))))
     if not medians:
         print("no Scene/ benchmarks in " + path)
         return 0 if print_other_families(data, scene_only) else 1

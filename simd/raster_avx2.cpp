@@ -5,6 +5,7 @@
 #include <cstdint>
 
 #include "kernels.h"
+#include "pipeline/draw_dispatch.h"
 #include "pipeline/edge_function.h"
 #include "pipeline/edge_walk.h"
 #include "pipeline/raster.h"

@@ -3,6 +3,7 @@
 // mode, texturing, projection and point lights, so the pixel loop has no branch on settings.
 #include <algorithm>
 
+#include "pipeline/draw_dispatch.h"
 #include "pipeline/edge_walk.h"
 #include "pipeline/raster.h"
 #include "pipeline/shade_scalar.h"
@@ -110,32 +111,10 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
 using DrawFn = void (*)(const ScreenTriangle&, const DrawState&, const RasterTarget&, const TileRect&, bool,
                         RasterCounters&);
 
-template <ShadingMode Mode, TexFilter Tex>
-DrawFn pick_projection(const DrawState& ds) {
-  const bool points = Mode == ShadingMode::Phong && ds.point_count > 0;
-  if (ds.perspective) return points ? draw_triangle<Mode, Tex, true, true> : draw_triangle<Mode, Tex, true, false>;
-  return points ? draw_triangle<Mode, Tex, false, true> : draw_triangle<Mode, Tex, false, false>;
-}
-
-template <ShadingMode Mode>
-DrawFn pick_texture(const DrawState& ds) {
-  switch (ds.filter()) {
-    case TexFilter::Nearest: return pick_projection<Mode, TexFilter::Nearest>(ds);
-    case TexFilter::Bilinear: return pick_projection<Mode, TexFilter::Bilinear>(ds);
-    case TexFilter::None: break;
-  }
-  return pick_projection<Mode, TexFilter::None>(ds);
-}
-
-DrawFn pick_draw(const DrawState& ds) {
-  switch (ds.mode) {
-    case ShadingMode::Unlit: return pick_texture<ShadingMode::Unlit>(ds);
-    case ShadingMode::Flat: return pick_texture<ShadingMode::Flat>(ds);
-    case ShadingMode::Gouraud: return pick_texture<ShadingMode::Gouraud>(ds);
-    case ShadingMode::Phong: break;
-  }
-  return pick_texture<ShadingMode::Phong>(ds);
-}
+template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
+struct DrawKernel {
+  static constexpr DrawFn fn = draw_triangle<Mode, Tex, Perspective, PointLights>;
+};
 
 void clear_tile(const TileWork& w) {
   for (int y = w.rect.y0; y < w.rect.y1; ++y) {
@@ -159,7 +138,7 @@ void raster_tile_scalar(const TileWork& work, RasterCounters& counters) {
       const ScreenTriangle* t = binned_triangle(bin.arena, bin.refs[i]);
       const DrawState* ds = &work.draws[t->draw];
       if (ds != last_state) {
-        draw = pick_draw(*ds);
+        draw = select_draw<DrawKernel>(*ds);
         last_state = ds;
       }
       draw(*t, *ds, work.target, work.rect, (bin.refs[i] & kBinFullTile) != 0, counters);
