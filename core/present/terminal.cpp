@@ -6,6 +6,7 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -186,11 +187,15 @@ struct SignalState {
   char restore[160];
   std::size_t restore_len = 0;
   bool graceful_quit = false;
-  volatile sig_atomic_t active = 0;
-  volatile sig_atomic_t resized = 0;
-  volatile sig_atomic_t repaint = 0;
-  volatile sig_atomic_t quit = 0;
+  // Atomics, not volatile sig_atomic_t: a signal may be delivered to any thread (a render
+  // worker, the present thread), so the flags are shared between threads as well as between a
+  // handler and the code it interrupted. Lock-free atomics are async-signal-safe.
+  std::atomic<int> active{0};
+  std::atomic<int> resized{0};
+  std::atomic<int> repaint{0};
+  std::atomic<int> quit{0};
 };
+static_assert(std::atomic<int>::is_always_lock_free, "signal handlers need lock-free flags");
 SignalState g_state;
 bool g_atexit_registered = false;
 
@@ -234,10 +239,7 @@ void on_death_signal(int sig) {
     errno = saved_errno;
     return;
   }
-  if (g_state.active) {
-    g_state.active = 0;
-    restore_now();
-  }
+  if (g_state.active.exchange(0)) restore_now();
   // SA_RESETHAND made the action the default again; the signal is blocked while this handler
   // runs, so it is delivered (and kills) as soon as the handler returns. A hardware fault
   // instead faults again on return, now with the default action.
@@ -264,10 +266,7 @@ void on_continue(int) {
 void on_resize(int) { g_state.resized = 1; }
 
 void restore_at_exit() {
-  if (g_state.active) {
-    g_state.active = 0;
-    restore_now();
-  }
+  if (g_state.active.exchange(0)) restore_now();
 }
 
 void install_handlers() {
@@ -376,10 +375,7 @@ Terminal::~Terminal() { restore(); }
 void Terminal::restore() {
   if (!active_) return;
   active_ = false;
-  if (g_state.active) {
-    g_state.active = 0;
-    restore_now();
-  }
+  if (g_state.active.exchange(0)) restore_now();
   uninstall_handlers();
   if (g_have_alt_stack) {
     ::sigaltstack(&g_previous_alt_stack, nullptr);
@@ -402,15 +398,11 @@ std::span<const InputEvent> Terminal::poll_input() {
 }
 
 bool Terminal::resized() {
-  if (!g_state.resized) return false;
-  g_state.resized = 0;
-  return true;
+  return g_state.resized.exchange(0) != 0;
 }
 
 bool Terminal::needs_repaint() {
-  if (!g_state.repaint) return false;
-  g_state.repaint = 0;
-  return true;
+  return g_state.repaint.exchange(0) != 0;
 }
 
 bool Terminal::quit_requested() const { return g_state.quit != 0; }
