@@ -1,0 +1,136 @@
+// The geometry front end's vectorized loops against their per-vertex definitions: the vertex
+// stage's outcodes and snapped positions must be exactly what outcode() and project_vertex() give
+// for each vertex on its own, including the lanes that hold NaN, infinity, w <= 0 or huge values.
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include <glm/glm.hpp>
+#include <glm/gtc/matrix_inverse.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+#include <gtest/gtest.h>
+
+#include "pipeline/clip.h"
+#include "pipeline/setup.h"
+#include "pipeline/vertex_stage.h"
+
+namespace tr {
+namespace {
+
+// Positions of every kind the stage meets: ordinary ones, ones behind the eye or beyond the guard
+// band, exactly on planes, and non-finite or enormous ones.
+std::vector<glm::vec3> hostile_positions(std::mt19937& rng, std::size_t n) {
+  std::uniform_real_distribution<float> near_scene(-3.0f, 3.0f), wide(-1e6f, 1e6f);
+  const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
+  const float specials[] = {0.0f, -0.0f, inf, -inf, nan, 1e30f, -1e30f, 1e-40f, 2.5f, -2.5f};
+  std::vector<glm::vec3> p(n);
+  for (glm::vec3& v : p) {
+    for (int c = 0; c < 3; ++c) {
+      const unsigned kind = rng() % 16;
+      v[c] = kind < 11 ? near_scene(rng) : kind < 14 ? wide(rng) : specials[rng() % std::size(specials)];
+    }
+  }
+  return p;
+}
+
+void expect_stage_matches_definition(const glm::mat4& mvp, bool perspective, int width, int height, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  Mesh mesh;
+  mesh.positions = hostile_positions(rng, 4099);  // not a multiple of the SIMD width
+  mesh.normals.assign(mesh.positions.size(), glm::vec3(0.0f, 1.0f, 0.0f));
+  mesh.uvs.assign(mesh.positions.size(), glm::vec2(0.0f));
+
+  VertexStageParams p;
+  p.xf.mvp = mvp;
+  p.viewport = {width, height};
+  p.guard = guard_band_for(width, height);
+  p.perspective = perspective;
+  VertexBuffer out;
+  out.resize(mesh.vertex_count(), p.layout);
+  // Two ranges with odd bounds, as the renderer's vertex blocks would split a mesh.
+  run_vertex_stage(mesh, p, 0, 1027, out);
+  run_vertex_stage(mesh, p, 1027, mesh.vertex_count(), out);
+
+  int projected = 0, invalid = 0;
+  for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
+    const glm::vec4 clip = clip_position(mvp, mesh.positions[v]);
+    const bool finite = std::isfinite(clip.x) && std::isfinite(clip.y) && std::isfinite(clip.z) && std::isfinite(clip.w);
+    uint32_t code = kVertexInvalid;
+    ProjectedVertex s{};
+    if (finite) {
+      code = outcode(clip, p.guard);
+      if ((code & kOutClip) == 0) {
+        s = project_vertex(clip, p.viewport, perspective);
+        if (!projection_in_range(s)) code = kVertexInvalid;
+      }
+    }
+    ASSERT_EQ(out.outcode[v], code) << "vertex " << v << " seed " << seed;
+    if (code & (kOutClip | kVertexInvalid)) {
+      invalid += (code & kVertexInvalid) != 0;
+      continue;
+    }
+    ++projected;
+    const ProjectedVertex& got = out.screen[v];
+    ASSERT_EQ(got.x, s.x) << "vertex " << v << " seed " << seed;
+    ASSERT_EQ(got.y, s.y) << "vertex " << v << " seed " << seed;
+    ASSERT_EQ(std::memcmp(&got.depth, &s.depth, 4), 0) << "vertex " << v << " seed " << seed;
+    ASSERT_EQ(std::memcmp(&got.inv_w, &s.inv_w, 4), 0) << "vertex " << v << " seed " << seed;
+  }
+  // The mix really reached both kinds of lane.
+  EXPECT_GT(projected, 200) << "seed " << seed;
+  EXPECT_GT(invalid, 100) << "seed " << seed;
+}
+
+TEST(FrontEndVertexStage, PerspectiveMatchesPerVertexDefinition) {
+  const glm::mat4 view = glm::lookAt(glm::vec3(0, 0, 2.5f), glm::vec3(0), glm::vec3(0, 1, 0));
+  for (std::uint32_t seed = 1; seed <= 4; ++seed) {
+    const glm::mat4 proj = glm::perspective(glm::radians(60.0f), 1920.0f / 1080.0f, 0.1f, 100.0f);
+    expect_stage_matches_definition(proj * view, true, 1920, 1080, seed);
+    expect_stage_matches_definition(proj * view, true, 240, 134, seed + 100);
+  }
+}
+
+// Phong's varyings: UVs copied and normals through the normal matrix, as glm computes them.
+TEST(FrontEndVertexStage, NormalsAndUVsMatchGlm) {
+  std::mt19937 rng(7);
+  Mesh mesh;
+  mesh.positions = hostile_positions(rng, 1031);
+  mesh.normals = hostile_positions(rng, 1031);
+  std::uniform_real_distribution<float> u(-2.0f, 2.0f);
+  for (std::size_t i = 0; i < mesh.positions.size(); ++i) mesh.uvs.push_back({u(rng), u(rng)});
+  for (const bool with_uv : {true, false}) {
+    VertexStageParams p;
+    p.xf.mvp = glm::perspective(glm::radians(60.0f), 1.5f, 0.1f, 100.0f);
+    const glm::mat4 model = glm::rotate(glm::scale(glm::mat4(1.0f), glm::vec3(1.5f, 0.7f, 2.0f)), 0.7f, glm::vec3(0.3f, 1.0f, 0.2f));
+    p.xf.normal = glm::inverseTranspose(glm::mat3(model));
+    p.viewport = {320, 200};
+    p.guard = guard_band_for(320, 200);
+    if (with_uv) p.layout.uv = 0;
+    p.layout.normal = with_uv ? 2 : 0;
+    p.layout.count = with_uv ? 5 : 3;
+    VertexBuffer out;
+    out.resize(mesh.vertex_count(), p.layout);
+    run_vertex_stage(mesh, p, 3, mesh.vertex_count(), out);
+    for (std::size_t v = 3; v < mesh.vertex_count(); ++v) {
+      const float* got = out.varyings(v);
+      const glm::vec3 n = p.xf.normal * mesh.normals[v];
+      for (int c = 0; c < 3; ++c) ASSERT_EQ(std::memcmp(&got[p.layout.normal + c], &n[c], 4), 0) << "vertex " << v << " component " << c;
+      if (with_uv) {
+        ASSERT_EQ(std::memcmp(&got[0], &mesh.uvs[v].x, 4), 0) << "vertex " << v;
+        ASSERT_EQ(std::memcmp(&got[1], &mesh.uvs[v].y, 4), 0) << "vertex " << v;
+      }
+    }
+  }
+}
+
+TEST(FrontEndVertexStage, OrthographicMatchesPerVertexDefinition) {
+  const glm::mat4 view = glm::lookAt(glm::vec3(0, 0, 2.5f), glm::vec3(0), glm::vec3(0, 1, 0));
+  const glm::mat4 proj = glm::ortho(-2.0f, 2.0f, -1.2f, 1.2f, 0.1f, 100.0f);
+  for (std::uint32_t seed = 10; seed <= 13; ++seed) expect_stage_matches_definition(proj * view, false, 640, 360, seed);
+}
+
+}  // namespace
+}  // namespace tr
