@@ -2,6 +2,7 @@
 // stage's outcodes and snapped positions must be exactly what outcode() and project_vertex() give
 // for each vertex on its own, including the lanes that hold NaN, infinity, w <= 0 or huge values.
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
 #include <cstring>
 #include <limits>
@@ -14,6 +15,8 @@
 #include <gtest/gtest.h>
 
 #include "pipeline/clip.h"
+#include "pipeline/fixed_point.h"
+#include "pipeline/screen_triangle.h"
 #include "pipeline/setup.h"
 #include "pipeline/vertex_stage.h"
 
@@ -130,6 +133,82 @@ TEST(FrontEndVertexStage, OrthographicMatchesPerVertexDefinition) {
   const glm::mat4 view = glm::lookAt(glm::vec3(0, 0, 2.5f), glm::vec3(0), glm::vec3(0, 1, 0));
   const glm::mat4 proj = glm::ortho(-2.0f, 2.0f, -1.2f, 1.2f, 0.1f, 100.0f);
   for (std::uint32_t seed = 10; seed <= 13; ++seed) expect_stage_matches_definition(proj * view, false, 640, 360, seed);
+}
+
+
+// The rounding of first_centre_at_or_after() (add and shift) against its definition,
+// ceil((v - 1/2) / 1) in fixed point, on both sides of zero.
+TEST(FrontEndSetup, FirstCentreIsTheCeilingDefinition) {
+  for (int64_t v = -70000; v <= 70000; ++v) {
+    const int64_t shifted = v - kSubpixelHalf;
+    int64_t q = shifted / kSubpixelOne;
+    if (shifted % kSubpixelOne != 0 && shifted > 0) ++q;  // ceil of the exact quotient
+    ASSERT_EQ(first_centre_at_or_after(v), q) << v;
+  }
+}
+
+// Plane i of a triangle, written the plain way (the definition setup_triangle's SSE2 code must
+// reproduce bit for bit): dx = da1 kx1 + da2 kx2, dy = da1 ky1 + da2 ky2, c = a0 - dx px0 - dy py0.
+Plane plane_definition(const ScreenTriangle& t, double a0, double a1, double a2) {
+  const double px0 = t.x[0] / double(kSubpixelOne) - t.bx0, py0 = t.y[0] / double(kSubpixelOne) - t.by0;
+  const double e1x = (double(t.x[1]) - t.x[0]) / kSubpixelOne, e1y = (double(t.y[1]) - t.y[0]) / kSubpixelOne;
+  const double e2x = (double(t.x[2]) - t.x[0]) / kSubpixelOne, e2y = (double(t.y[2]) - t.y[0]) / kSubpixelOne;
+  const double inv_det = 1.0 / (e1x * e2y - e2x * e1y);
+  const double kx1 = e2y * inv_det, kx2 = -e1y * inv_det, ky1 = -e2x * inv_det, ky2 = e1x * inv_det;
+  const double da1 = a1 - a0, da2 = a2 - a0;
+  const double dx = da1 * kx1 + da2 * kx2, dy = da1 * ky1 + da2 * ky2;
+  return Plane{static_cast<float>(a0 - dx * px0 - dy * py0), static_cast<float>(dx), static_cast<float>(dy)};
+}
+
+void expect_same_plane(const Plane& got, const Plane& want, const char* what, int tri) {
+  ASSERT_EQ(std::memcmp(&got, &want, sizeof(Plane)), 0)
+      << what << " of triangle " << tri << ": got (" << got.c << ", " << got.dx << ", " << got.dy << ") want (" << want.c << ", "
+      << want.dx << ", " << want.dy << ")";
+}
+
+TEST(FrontEndSetup, PlanesMatchTheDefinitionBitForBit) {
+  std::mt19937 rng(2026);
+  std::uniform_int_distribution<int32_t> big(-600 * kSubpixelOne, 2500 * kSubpixelOne), small(-8 * kSubpixelOne, 8 * kSubpixelOne);
+  std::uniform_real_distribution<float> val(-4.0f, 4.0f), w(0.01f, 10.0f);
+  alignas(16) std::byte storage[sizeof(ScreenTriangle) + 12 * kMaxAttributePlanes + 16];
+  ScreenTriangle* t = reinterpret_cast<ScreenTriangle*>(storage);
+  int checked = 0;
+  for (int tri = 0; tri < 20000; ++tri) {
+    SetupInput in{};
+    const bool tiny = tri % 2 == 0;
+    const int32_t ox = big(rng), oy = big(rng);
+    float var[3][kMaxAttributePlanes];
+    for (int i = 0; i < 3; ++i) {
+      in.v[i].x = tiny ? ox + small(rng) : big(rng);
+      in.v[i].y = tiny ? oy + small(rng) : big(rng);
+      in.v[i].inv_w = w(rng);
+      in.v[i].depth = in.v[i].inv_w;
+      for (float& a : var[i]) a = val(rng);
+      in.var[i] = var[i];
+    }
+    SetupParams p;
+    p.viewport = {1920, 1080};
+    p.cull = CullMode::None;
+    p.perspective = tri % 3 != 0;
+    p.varying_count = 1 + tri % kMaxAttributePlanes;  // odd and even counts
+    if (setup_triangle(in, p, t) != SetupResult::Ok) continue;
+    ++checked;
+    // The stored vertices are the input's, rotated to start at the minimum (y, x).
+    int first = -1;
+    for (int i = 0; i < 3; ++i)
+      if (t->x[0] == in.v[i].x && t->y[0] == in.v[i].y && t->x[1] == in.v[(i + 1) % 3].x) first = i;
+    ASSERT_GE(first, 0) << "triangle " << tri;
+    const ProjectedVertex* v[3] = {&in.v[first], &in.v[(first + 1) % 3], &in.v[(first + 2) % 3]};
+    expect_same_plane(t->depth, plane_definition(*t, v[0]->depth, v[1]->depth, v[2]->depth), "depth", tri);
+    for (int k = 0; k < p.varying_count; ++k) {
+      auto a = [&](int i) {
+        const int src = (first + i) % 3;
+        return static_cast<double>(var[src][k]) * (p.perspective ? static_cast<double>(in.v[src].inv_w) : 1.0);
+      };
+      expect_same_plane(t->planes()[k], plane_definition(*t, a(0), a(1), a(2)), "attribute plane", tri);
+    }
+  }
+  EXPECT_GT(checked, 8000);
 }
 
 }  // namespace

@@ -30,8 +30,12 @@ static constexpr int64_t floor_div(int64_t n, int64_t d) {
 // min p with p * 256 + 128 >= v, i.e. ceil((v - 128) / 256). Spans and row ranges are
 // [first_at_or_after(start), first_at_or_after(end)): a centre exactly on a top or left boundary is
 // in, one on a bottom or right boundary is out (the top-left rule).
+// ceil((v - half) / one) = floor((v - half + one - 1) / one); >> of a negative value is a floor
+// (defined since C++20), so this is one add and one shift.
 static constexpr int32_t first_centre_at_or_after(int64_t v) {
-  return static_cast<int32_t>(-floor_div(-(v - kSubpixelHalf), kSubpixelOne));
+  return static_cast<int32_t>((v + (kSubpixelOne - kSubpixelHalf - 1)) >> kSubpixelBits);
 }
+static_assert(first_centre_at_or_after(128) == 0 && first_centre_at_or_after(129) == 1 && first_centre_at_or_after(127) == 0 &&
+              first_centre_at_or_after(-128) == -1 && first_centre_at_or_after(-129) == -1 && first_centre_at_or_after(-127) == 0);
 
 }  // namespace tr

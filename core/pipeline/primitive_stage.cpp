@@ -62,20 +62,31 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
   ClipVertex poly[kMaxClipVertices];
   ProjectedVertex projected[kMaxClipVertices];
 
+  // The loop runs once per submitted triangle and most leave it within a few instructions (back
+  // faces, off-screen): raw pointers and the commonest counters in locals keep that path short.
+  const uint32_t* indices = mesh.indices.data();
+  const uint32_t* outcodes = vb.outcode.data();
+  const ProjectedVertex* screen = vb.screen.data();
+  const uint16_t* tri_material = p.material_count > 1 && !mesh.triangle_material.empty() ? mesh.triangle_material.data() : nullptr;
+  sp.draw = p.draw_of_material[0];
+  const bool cull_back = sp.cull == CullMode::Back, cull_front = sp.cull == CullMode::Front;
+  uint64_t n_invalid = 0, n_outside = 0, n_degenerate = 0, n_backface = 0;
+
   for (std::size_t tri = tri_begin; tri < tri_end; ++tri) {
-    ++st.triangles_submitted;
-    const uint32_t i0 = mesh.indices[3 * tri], i1 = mesh.indices[3 * tri + 1], i2 = mesh.indices[3 * tri + 2];
-    const uint32_t c0 = vb.outcode[i0], c1 = vb.outcode[i1], c2 = vb.outcode[i2];
+    const uint32_t i0 = indices[3 * tri], i1 = indices[3 * tri + 1], i2 = indices[3 * tri + 2];
+    const uint32_t c0 = outcodes[i0], c1 = outcodes[i1], c2 = outcodes[i2];
     if ((c0 | c1 | c2) & kVertexInvalid) {
-      ++st.dropped_invalid;
+      ++n_invalid;
       continue;
     }
     if (c0 & c1 & c2 & kOutView) {
-      ++st.culled_outside;
+      ++n_outside;
       continue;
     }
-    const uint16_t mat = mesh.triangle_material.empty() ? 0 : mesh.triangle_material[tri];
-    sp.draw = p.draw_of_material[mat < p.material_count ? mat : 0];
+    if (tri_material) {
+      const uint16_t mat = tri_material[tri];
+      sp.draw = p.draw_of_material[mat < p.material_count ? mat : 0];
+    }
     // Flat shading: the face's lighting from its world-space normal, once culling has passed.
     auto light_face = [&] {
       if (!p.flat_lighting) return;
@@ -90,18 +101,18 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
     if (((c0 | c1 | c2) & kOutClip) == 0) {
       // Most rejected triangles are back faces: decide that from the snapped vertices before
       // anything is copied or reserved (setup_triangle makes the same test again for the others).
-      const ProjectedVertex &s0 = vb.screen[i0], &s1 = vb.screen[i1], &s2 = vb.screen[i2];
+      const ProjectedVertex &s0 = screen[i0], &s1 = screen[i1], &s2 = screen[i2];
       const int64_t area2 = (int64_t(s1.x) - s0.x) * (int64_t(s2.y) - s0.y) - (int64_t(s2.x) - s0.x) * (int64_t(s1.y) - s0.y);
       if (area2 == 0) {
-        ++st.dropped_degenerate;
+        ++n_degenerate;
         continue;
       }
-      if ((sp.cull == CullMode::Back && area2 > 0) || (sp.cull == CullMode::Front && area2 < 0)) {
-        ++st.culled_backface;
+      if ((cull_back && area2 > 0) || (cull_front && area2 < 0)) {
+        ++n_backface;
         continue;
       }
       light_face();
-      const SetupInput in{{vb.screen[i0], vb.screen[i1], vb.screen[i2]}, {vb.varyings(i0), vb.varyings(i1), vb.varyings(i2)}};
+      const SetupInput in{{s0, s1, s2}, {vb.varyings(i0), vb.varyings(i1), vb.varyings(i2)}};
       if (em.emit(in, sp, result)) {
         ++st.drawn;
       } else if (result == SetupResult::Backface) {
@@ -162,6 +173,11 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
     else if (any_empty) ++st.dropped_empty;
     else ++st.dropped_degenerate;
   }
+  st.triangles_submitted += tri_end - tri_begin;
+  st.dropped_invalid += n_invalid;
+  st.culled_outside += n_outside;
+  st.dropped_degenerate += n_degenerate;
+  st.culled_backface += n_backface;
   st.bin_entries += em.bin_stats.entries;
   st.full_tile_entries += em.bin_stats.full_tiles;
 }
