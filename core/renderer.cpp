@@ -26,9 +26,10 @@
 namespace tr {
 namespace {
 
-// Frames smaller than this run on the calling thread: a task costs microseconds and such a frame
-// (the console scene is ~0.1 ms) would spend more on handing out work than on the work.
-constexpr std::size_t kSmallFramePixels = 100'000;
+// Frames smaller than this run on the calling thread: a task costs microseconds, and below about
+// 128 x 128 pixels handing out the work costs more than it saves. (The console scene, 240 x 134
+// with 5,856 triangles, is faster on two threads: 0.243 against 0.275 ms per frame.)
+constexpr std::size_t kSmallFramePixels = 16'384;
 constexpr std::size_t kSmallFrameTriangles = 20'000;
 constexpr std::size_t kVertexBlock = 8192;
 
@@ -291,8 +292,10 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
       const Chunk& ch = chunks[c];
       bins[c].reset(tiles, ch.end - ch.begin);
       chunk_lines[c].clear();
-      PrimitiveOutput out{&bins[c], &chunk_lines[c], &chunk_stats[c]};
+      FrameStats local;  // (chunk_stats[c] shares cache lines with its neighbours, see do_tile)
+      PrimitiveOutput out{&bins[c], &chunk_lines[c], &local};
       run_primitive_stage(instances[ch.instance].primitive, ch.begin, ch.end, out);
+      chunk_stats[c] = local;
       bins[c].finalize(tiles);
     };
     if (parallel) {
@@ -323,7 +326,11 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
         if (r.count) ranges.push_back(r);
       }
       TileWork work{target, grid.rect(t), draws.data(), ranges.data(), static_cast<int>(ranges.size()), scene.clear_color, true};
-      raster(work, tile_counters[t]);
+      // Counted into a local and stored once: neighbouring tiles' counters share cache lines, and
+      // two workers bumping them per triangle made the lines bounce between the cores.
+      RasterCounters counters;
+      raster(work, counters);
+      tile_counters[t] = counters;
       clean[t] = ranges.empty();
     };
     if (parallel) {

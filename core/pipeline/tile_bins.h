@@ -24,7 +24,9 @@ struct BinStats {
   uint64_t entries = 0, full_tiles = 0;
 };
 
-class ChunkBins {
+// Cache-line aligned: neighbouring chunks run on different workers at the same time, and their
+// write cursors must not share a line.
+class alignas(64) ChunkBins {
  public:
   // Empties the chunk for a new frame, reserving bin entries for about one per input triangle. The
   // arena is not presized: most input triangles are culled, and a zero-filled arena of the worst
