@@ -69,27 +69,32 @@ SetupResult setup_triangle(const SetupInput& in, const SetupParams& p, ScreenTri
     const bool front = area2 < 0;
     if ((p.cull == CullMode::Back && !front) || (p.cull == CullMode::Front && front)) return SetupResult::Backface;
   }
-  // Canonical rotation: start at the minimum (y, x). Rotation keeps the winding.
-  int first = 0;
-  for (int i = 1; i < 3; ++i) {
-    const ProjectedVertex& a = in.v[i];
-    const ProjectedVertex& b = in.v[first];
-    if (a.y < b.y || (a.y == b.y && a.x < b.x)) first = i;
-  }
-  const int order[3] = {first, first == 2 ? 0 : first + 1, first == 0 ? 2 : first - 1};
-  ScreenTriangle& t = *out;
-  for (int i = 0; i < 3; ++i) {
-    t.x[i] = in.v[order[i]].x;
-    t.y[i] = in.v[order[i]].y;
-  }
+  // Canonical rotation: start at the minimum (y, x). Rotation keeps the winding. The vertices are
+  // copied to locals first: `out` might alias `in` as far as the compiler knows, and every store to
+  // the triangle would otherwise force the inputs to be read again.
+  auto before = [](const ProjectedVertex& a, const ProjectedVertex& b) { return a.y < b.y || (a.y == b.y && a.x < b.x); };
+  int first = before(in.v[1], in.v[0]) ? 1 : 0;
+  if (before(in.v[2], in.v[first])) first = 2;
+  const int second = first == 2 ? 0 : first + 1, third = first == 0 ? 2 : first - 1;
+  const ProjectedVertex v0 = in.v[first], v1 = in.v[second], v2 = in.v[third];
+  const float* a0 = in.var[first];
+  const float* a1 = in.var[second];
+  const float* a2 = in.var[third];
 
-  const int32_t min_x = std::min({t.x[0], t.x[1], t.x[2]}), max_x = std::max({t.x[0], t.x[1], t.x[2]});
-  const int32_t min_y = t.y[0], max_y = std::max(t.y[1], t.y[2]);
+  const int32_t min_x = std::min({v0.x, v1.x, v2.x}), max_x = std::max({v0.x, v1.x, v2.x});
+  const int32_t min_y = v0.y, max_y = std::max(v1.y, v2.y);
   const int32_t bx0 = std::max(first_centre_at_or_after(min_x), 0);
   const int32_t bx1 = std::min(first_centre_at_or_after(max_x), p.viewport.width);
   const int32_t by0 = std::max(first_centre_at_or_after(min_y), 0);
   const int32_t by1 = std::min(first_centre_at_or_after(max_y), p.viewport.height);
   if (bx0 >= bx1 || by0 >= by1) return SetupResult::Empty;
+  ScreenTriangle& t = *out;
+  t.x[0] = v0.x;
+  t.x[1] = v1.x;
+  t.x[2] = v2.x;
+  t.y[0] = v0.y;
+  t.y[1] = v1.y;
+  t.y[2] = v2.y;
   t.bx0 = static_cast<int16_t>(bx0);
   t.by0 = static_cast<int16_t>(by0);
   t.bx1 = static_cast<int16_t>(bx1);
@@ -103,20 +108,14 @@ SetupResult setup_triangle(const SetupInput& in, const SetupParams& p, ScreenTri
   // coefficients are shared by every attribute: dx = da1 * kx1 + da2 * kx2, dy = da1 * ky1 + da2 * ky2,
   // and c = (a0 - dx * px0) - dy * py0. The SSE2 code below does exactly these double operations,
   // two attributes (or dx and dy) per register, so every backend sees the same plane bits.
-  const double px0 = t.x[0] / double(kSubpixelOne) - bx0, py0 = t.y[0] / double(kSubpixelOne) - by0;
-  const double e1x = (double(t.x[1]) - t.x[0]) / kSubpixelOne, e1y = (double(t.y[1]) - t.y[0]) / kSubpixelOne;
-  const double e2x = (double(t.x[2]) - t.x[0]) / kSubpixelOne, e2y = (double(t.y[2]) - t.y[0]) / kSubpixelOne;
+  const double px0 = v0.x / double(kSubpixelOne) - bx0, py0 = v0.y / double(kSubpixelOne) - by0;
+  const double e1x = (double(v1.x) - v0.x) / kSubpixelOne, e1y = (double(v1.y) - v0.y) / kSubpixelOne;
+  const double e2x = (double(v2.x) - v0.x) / kSubpixelOne, e2y = (double(v2.y) - v0.y) / kSubpixelOne;
   const double inv_det = 1.0 / (e1x * e2y - e2x * e1y);
   const double kx1 = e2y * inv_det, kx2 = -e1y * inv_det, ky1 = -e2x * inv_det, ky2 = e1x * inv_det;
-  const ProjectedVertex& v0 = in.v[order[0]];
-  const ProjectedVertex& v1 = in.v[order[1]];
-  const ProjectedVertex& v2 = in.v[order[2]];
   const PlaneSolver solver(kx1, kx2, ky1, ky2, px0, py0);
   t.depth = solver.one(v0.depth, v1.depth, v2.depth);
   Plane* planes = t.planes();
-  const float* a0 = in.var[order[0]];
-  const float* a1 = in.var[order[1]];
-  const float* a2 = in.var[order[2]];
   // Under perspective the planes carry a/w, which is affine in screen space.
   const double w0 = p.perspective ? v0.inv_w : 1.0, w1 = p.perspective ? v1.inv_w : 1.0, w2 = p.perspective ? v2.inv_w : 1.0;
   int k = 0;
