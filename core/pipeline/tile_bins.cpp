@@ -31,26 +31,15 @@ void ChunkBins::reset(int tile_count, std::size_t expected_triangles) {
   sorted_.clear();
 }
 
-ScreenTriangle* ChunkBins::reserve(uint32_t bytes) {
-  if (arena_.size() < used_ + bytes) arena_.resize(std::max<std::size_t>(used_ + bytes, arena_.size() * 2 + 4096));
-  return reinterpret_cast<ScreenTriangle*>(arena_.data() + used_);
+void ChunkBins::grow(uint32_t bytes) {
+  arena_.resize(std::max<std::size_t>(used_ + bytes, arena_.size() * 2 + 4096));
 }
 
-uint32_t ChunkBins::commit(uint32_t bytes) {
-  const uint32_t ref = static_cast<uint32_t>(used_ / 16);
-  used_ += bytes;
-  if (used_ / 16 >= kBinFullTile) throw std::length_error("geometry chunk arena overflow");
-  return ref;
-}
+void ChunkBins::overflow() { throw std::length_error("geometry chunk arena overflow"); }
 
-void ChunkBins::bin(const ScreenTriangle& t, uint32_t ref, const TileGrid& g, BinStats& stats) {
+void ChunkBins::bin_large(const ScreenTriangle& t, uint32_t ref, const TileGrid& g, BinStats& stats) {
   const int tx0 = t.bx0 >> g.shift, tx1 = (t.bx1 - 1) >> g.shift;
   const int ty0 = t.by0 >> g.shift, ty1 = (t.by1 - 1) >> g.shift;
-  if (tx0 == tx1 && ty0 == ty1) {
-    entries_.push_back({static_cast<uint32_t>(ty0 * g.tiles_x + tx0), ref});
-    ++stats.entries;
-    return;
-  }
   // Larger triangles: test the extreme pixel centres of each tile (an affine function is extreme
   // at a rectangle's corners). Some edge negative at all four -> no pixel; all edges non-negative
   // at all four -> every pixel covered, and the tile gets the no-coverage-test fast path.

@@ -35,11 +35,30 @@ class alignas(64) ChunkBins {
   void reset(int tile_count, std::size_t expected_triangles = 0);
 
   // Room for one triangle of `bytes`; commit() keeps it, otherwise the next reserve reuses it.
-  ScreenTriangle* reserve(uint32_t bytes);
-  uint32_t commit(uint32_t bytes);  // returns the triangle's reference (granule offset)
+  // (Inline: they run once per triangle, and the common case is a compare and an add.)
+  ScreenTriangle* reserve(uint32_t bytes) {
+    if (arena_.size() < used_ + bytes) grow(bytes);
+    return reinterpret_cast<ScreenTriangle*>(arena_.data() + used_);
+  }
+  uint32_t commit(uint32_t bytes) {  // returns the triangle's reference (granule offset)
+    const uint32_t ref = static_cast<uint32_t>(used_ / 16);
+    used_ += bytes;
+    if (used_ / 16 >= kBinFullTile) overflow();
+    return ref;
+  }
 
-  // Bins the triangle committed as `ref` to the tiles it touches.
-  void bin(const ScreenTriangle& t, uint32_t ref, const TileGrid& grid, BinStats& stats);
+  // Bins the triangle committed as `ref` to the tiles it touches. Most triangles lie in one tile
+  // and take the inline path.
+  void bin(const ScreenTriangle& t, uint32_t ref, const TileGrid& g, BinStats& stats) {
+    const int tx0 = t.bx0 >> g.shift, tx1 = (t.bx1 - 1) >> g.shift;
+    const int ty0 = t.by0 >> g.shift, ty1 = (t.by1 - 1) >> g.shift;
+    if (tx0 == tx1 && ty0 == ty1) {
+      entries_.push_back({static_cast<uint32_t>(ty0 * g.tiles_x + tx0), ref});
+      ++stats.entries;
+      return;
+    }
+    bin_large(t, ref, g, stats);
+  }
 
   // Sorts the references by tile (stable, so submission order is kept within a tile).
   void finalize(int tile_count);
@@ -53,6 +72,10 @@ class alignas(64) ChunkBins {
   struct Entry {
     uint32_t tile, ref;
   };
+  void grow(uint32_t bytes);
+  [[noreturn]] static void overflow();
+  void bin_large(const ScreenTriangle& t, uint32_t ref, const TileGrid& g, BinStats& stats);
+
   std::vector<std::byte> arena_;
   std::size_t used_ = 0;
   std::vector<Entry> entries_;
