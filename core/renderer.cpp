@@ -4,6 +4,9 @@
 //   3 primitive stage parallel over fixed chunks of triangles; each chunk bins into its own lists
 //   4 raster stage    parallel over tiles, heaviest first; a tile replays chunk 0, 1, ... in order
 //   5 lines / points  wireframe edges and points, in submission order, after the triangles
+// A frame with few triangles on several threads is banded instead (kBandedMaxTriangleWork): each
+// worker runs stages 2-4 for its own rows of tiles. Either way each tile sees the same triangles in
+// the same order, so the bytes do not depend on the path.
 // Buffers live in Impl and are reused frame to frame, so a steady-state frame does not allocate.
 #include "renderer.h"
 
@@ -33,6 +36,18 @@ constexpr std::size_t kSmallFramePixels = 16'384;
 constexpr std::size_t kSmallFrameTriangles = 20'000;
 constexpr std::size_t kVertexBlock = 8192;
 
+// Frames with few triangles on several threads are banded: the tile rows are dealt out to the
+// workers (row r to worker r % n) and each worker draws its band start to finish: every vertex,
+// every triangle up to the band test, setup and binning of the triangles that reach its rows, then
+// its tiles. The vertex stage and the culling loop are repeated in every band, but nothing one
+// worker writes is read by another; in the shared pipeline, moving vertices and set-up triangles
+// between the cores' caches cost more than the stages themselves (the primitive stage took as long
+// on two threads as on one). Measured on 2 threads (Scene/ benchmark, avx512): spot-console 0.237 ->
+// 0.183 ms, bunny-1080p 3.46 -> 2.80, spot-1080p 0.99 -> 0.87; sphere-1m 16.0 -> 18.5 (the repeated
+// work on a million triangles) and the 65k-triangle sphere 3.16 -> 3.26 are why the repeated work is
+// bounded: triangles x threads up to this.
+constexpr std::size_t kBandedMaxTriangleWork = 1u << 18;  // 262,144: 131k triangles on 2 threads
+
 struct InstanceWork {
   const ModelInstance* instance = nullptr;
   bool visible = false;
@@ -45,6 +60,13 @@ struct InstanceWork {
 struct Chunk {
   int instance;
   std::size_t begin, end;
+};
+
+// One band of a banded frame: its own vertex results (per instance), bins and statistics.
+struct Band {
+  std::vector<VertexBuffer> vertices;
+  ChunkBins bins;
+  FrameStats stats;
 };
 
 void fill_lighting(const Lights& lights, DrawState& ds) {
@@ -100,6 +122,7 @@ struct Renderer::Impl {
   std::vector<uint32_t> tile_order, tile_weight;
   std::vector<RasterCounters> tile_counters;
   std::vector<std::vector<BinRange>> thread_ranges;  // per pool slot: the tile being rastered's bins
+  std::vector<Band> bands;
 
   int thread_count() const {
     const int hw = std::max(1u, std::thread::hardware_concurrency());
@@ -117,6 +140,11 @@ struct Renderer::Impl {
   int tile_size(int width, int height) const;
   void prepare(const Scene& scene, const RenderSettings& settings, const Framebuffer& fb, FrameStats& stats);
   void render(const Scene& scene, const RenderSettings& settings, Framebuffer& fb, FrameStats& stats);
+  // The pipeline of renderer.cpp's header: stages over the whole frame, each spread over the pool.
+  void render_shared(const Scene& scene, const TileGrid& grid, Framebuffer& fb, bool parallel, std::size_t total_tris,
+                     FrameStats& stats);
+  // Banded frames (see kBandedMaxTriangleWork): each worker draws its own rows start to finish.
+  void render_banded(const Scene& scene, const TileGrid& grid, Framebuffer& fb, int band_count, std::size_t total_tris);
 };
 
 int Renderer::Impl::tile_size(int width, int height) const {
@@ -249,6 +277,42 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
   const std::size_t pixels = static_cast<std::size_t>(fb.width()) * fb.height();
   const bool parallel = threads > 1 && (pixels >= kSmallFramePixels || total_tris >= kSmallFrameTriangles);
 
+  const TileGrid grid(fb.width(), fb.height(), tile_size(fb.width(), fb.height()));
+  for (InstanceWork& w : instances) w.primitive.grid = &grid;
+
+  const bool banded = parallel && total_tris * static_cast<std::size_t>(threads) <= kBandedMaxTriangleWork &&
+                      settings.primitives == PrimitiveMode::Triangles && grid.tiles_y >= threads;
+  if (banded) {
+    render_banded(scene, grid, fb, threads, total_tris);
+    for (std::size_t b = 0; b < static_cast<std::size_t>(threads); ++b) stats.add_geometry(bands[b].stats);
+  } else {
+    render_shared(scene, grid, fb, parallel, total_tris, stats);
+  }
+
+  for (const RasterCounters& c : tile_counters) {
+    stats.pixels_covered += c.pixels_covered;
+    stats.pixels_shaded += c.pixels_shaded;
+  }
+
+  // 5: wireframe edges and points, serially in submission order (the same for every backend).
+  if (settings.primitives == PrimitiveMode::Wireframe) {
+    for (std::size_t c = 0; c < chunks.size(); ++c)
+      for (const LineSegment& l : chunk_lines[c]) stats.pixels_shaded += draw_line_fixed(fb, l.x0, l.y0, l.x1, l.y1, settings.line_color);
+  } else if (settings.primitives == PrimitiveMode::Points) {
+    for (const InstanceWork& w : instances) {
+      if (!w.visible) continue;
+      for (std::size_t v = 0; v < w.vertices.size(); ++v) {
+        if ((w.vertices.outcode[v] & (kOutView | kVertexInvalid)) != 0) continue;
+        const ProjectedVertex& p = w.vertices.screen[v];
+        draw_point(fb, p.x >> kSubpixelBits, p.y >> kSubpixelBits, settings.line_color);
+      }
+    }
+  }
+}
+
+void Renderer::Impl::render_shared(const Scene& scene, const TileGrid& grid, Framebuffer& fb, bool parallel,
+                                   std::size_t total_tris, FrameStats& stats) {
+  const int threads = thread_count();
   // Fixed chunks of triangles. Their size only affects balance, never the image.
   const std::size_t chunk_tris = std::clamp<std::size_t>(total_tris / (static_cast<std::size_t>(threads) * 16), 1024, 16384);
   chunks.clear();
@@ -264,17 +328,14 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
   thread_ranges.resize(static_cast<std::size_t>(threads));
   for (std::vector<BinRange>& r : thread_ranges) r.reserve(chunks.size());
 
-  const TileGrid grid(fb.width(), fb.height(), tile_size(fb.width(), fb.height()));
   const int tiles = grid.count();
-  for (InstanceWork& w : instances) w.primitive.grid = &grid;
-
   run(parallel, [&] {
     // 2: vertices
     auto vertex_blocks = [&](auto&& body) {
       for (InstanceWork& w : instances) {
         if (!w.visible) continue;
         const std::size_t n = w.instance->model->mesh.vertex_count();
-        if (parallel) {
+        if (parallel && n > kVertexBlock) {  // (one block: no task to hand out)
           pool.for_each((n + kVertexBlock - 1) / kVertexBlock, [&](std::size_t b, int) {
             body(w, b * kVertexBlock, std::min(n, (b + 1) * kVertexBlock));
           });
@@ -339,27 +400,50 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
       for (int i = 0; i < tiles; ++i) do_tile(static_cast<int>(tile_order[i]), 0);
     }
   });
-
   for (const FrameStats& s : chunk_stats) stats.add_geometry(s);
-  for (const RasterCounters& c : tile_counters) {
-    stats.pixels_covered += c.pixels_covered;
-    stats.pixels_shaded += c.pixels_shaded;
-  }
+}
 
-  // 5: wireframe edges and points, serially in submission order (the same for every backend).
-  if (settings.primitives == PrimitiveMode::Wireframe) {
-    for (std::size_t c = 0; c < chunks.size(); ++c)
-      for (const LineSegment& l : chunk_lines[c]) stats.pixels_shaded += draw_line_fixed(fb, l.x0, l.y0, l.x1, l.y1, settings.line_color);
-  } else if (settings.primitives == PrimitiveMode::Points) {
-    for (const InstanceWork& w : instances) {
-      if (!w.visible) continue;
-      for (std::size_t v = 0; v < w.vertices.size(); ++v) {
-        if ((w.vertices.outcode[v] & (kOutView | kVertexInvalid)) != 0) continue;
-        const ProjectedVertex& p = w.vertices.screen[v];
-        draw_point(fb, p.x >> kSubpixelBits, p.y >> kSubpixelBits, settings.line_color);
+void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Framebuffer& fb, int band_count,
+                                   std::size_t total_tris) {
+  if (bands.size() < static_cast<std::size_t>(band_count)) bands.resize(static_cast<std::size_t>(band_count));
+  const int tiles = grid.count();
+  tile_counters.assign(tiles, RasterCounters{});
+  const RasterTarget target{fb.renderer_color(), fb.renderer_depth(), fb.renderer_overdraw(), fb.stride()};
+  std::vector<uint8_t>& clean = fb.clean_tiles(grid.tile_size, tiles, scene.clear_color);
+  pool.run([&] {
+    pool.for_each(static_cast<std::size_t>(band_count), [&](std::size_t b, int) {
+      Band& band = bands[b];
+      band.vertices.resize(instances.size());
+      band.bins.reset(tiles, total_tris / static_cast<std::size_t>(band_count) + 1);
+      band.stats = FrameStats{};
+      for (std::size_t i = 0; i < instances.size(); ++i) {
+        const InstanceWork& w = instances[i];
+        if (!w.visible) continue;
+        const Mesh& mesh = w.instance->model->mesh;
+        VertexBuffer& vb = band.vertices[i];
+        vb.resize(mesh.vertex_count(), w.vertex.layout);
+        run_vertex_stage(mesh, w.vertex, 0, mesh.vertex_count(), vb);
+        PrimitiveStageParams pp = w.primitive;
+        pp.vertices = &vb;
+        pp.band = TileBand{static_cast<int>(b), band_count};
+        PrimitiveOutput out{&band.bins, nullptr, &band.stats};
+        run_primitive_stage(pp, 0, mesh.triangle_count(), out);
       }
-    }
-  }
+      band.bins.finalize(tiles);
+      for (int ty = static_cast<int>(b); ty < grid.tiles_y; ty += band_count) {
+        for (int tx = 0; tx < grid.tiles_x; ++tx) {
+          const int t = ty * grid.tiles_x + tx;
+          const BinRange range = band.bins.range(t);
+          if (range.count == 0 && clean[t]) continue;  // already exactly the clear state
+          const TileWork work{target, grid.rect(t), draws.data(), &range, range.count ? 1 : 0, scene.clear_color, true};
+          RasterCounters counters;
+          raster(work, counters);
+          tile_counters[t] = counters;
+          clean[t] = range.count == 0;
+        }
+      }
+    });
+  });
 }
 
 Renderer::Renderer(const RendererConfig& config) : impl_(std::make_unique<Impl>()) {

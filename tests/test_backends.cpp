@@ -158,6 +158,21 @@ struct Case {
   int width, height;
 };
 
+// What happened to each triangle does not depend on the backend, the threads or the tiles (a banded
+// frame counts each triangle in one band; the bands' counts must add up to the same).
+void expect_same_triangle_fates(const FrameStats& got, const FrameStats& want, const std::string& what) {
+  EXPECT_EQ(got.triangles_submitted, want.triangles_submitted) << what;
+  EXPECT_EQ(got.culled_instance, want.culled_instance) << what;
+  EXPECT_EQ(got.culled_backface, want.culled_backface) << what;
+  EXPECT_EQ(got.culled_outside, want.culled_outside) << what;
+  EXPECT_EQ(got.clipped, want.clipped) << what;
+  EXPECT_EQ(got.dropped_invalid, want.dropped_invalid) << what;
+  EXPECT_EQ(got.dropped_degenerate, want.dropped_degenerate) << what;
+  EXPECT_EQ(got.dropped_empty, want.dropped_empty) << what;
+  EXPECT_EQ(got.drawn, want.drawn) << what;
+  EXPECT_EQ(got.screen_triangles, want.screen_triangles) << what;
+}
+
 // Renders `c` with every configuration and expects each to match the scalar reference; returns the
 // reference frame's statistics.
 FrameStats expect_matches_reference(const Case& c, const std::vector<Config>& configs) {
@@ -172,6 +187,7 @@ FrameStats expect_matches_reference(const Case& c, const std::vector<Config>& co
     EXPECT_TRUE(diff.empty()) << c.label << ", " << describe(cfg) << ": " << diff;
     EXPECT_EQ(stats.pixels_shaded, ref_stats.pixels_shaded) << c.label << ", " << describe(cfg);
     EXPECT_EQ(stats.pixels_covered, ref_stats.pixels_covered) << c.label << ", " << describe(cfg);
+    expect_same_triangle_fates(stats, ref_stats, c.label + ", " + describe(cfg));
   }
   return ref_stats;
 }
@@ -452,6 +468,38 @@ TEST_P(BackendBitExact, RandomSoupsMatchScalar) {
 
 // ---------------------------------------------------------------------------------------------
 // Determinism
+
+// Console-size frames on several threads are banded (renderer.cpp): with the tile size fixed, every
+// statistic, bin entries included, must be that of the one-thread frame, for any band count; the
+// bytes are checked by the matrix above. Clipped triangles (the camera close enough to cut the
+// model by the near plane and the guard band) take the bands' clipping path.
+TEST_P(BackendBitExact, BandedFramesCountLikeOneThread) {
+  const Backend b = GetParam();
+  for (const float distance : {2.5f, 0.35f}) {
+    SceneSpec spec = *find_scene("spot-console");
+    Scene scene = builder().build(spec, 25);
+    scene.camera.look_at({0.0f, 0.2f, distance}, {0.0f, 0.0f, 0.0f}, {0.0f, 1.0f, 0.0f});
+    RenderSettings st;
+    Framebuffer ref(spec.width, spec.height), got(spec.width, spec.height);
+    FrameStats s1;
+    Renderer(RendererConfig{b, 1, 16}).render(scene, st, ref, &s1);
+    if (distance < 1.0f) {
+      EXPECT_GT(s1.clipped, 0u) << "the close camera must clip";
+    }
+    for (const int threads : {2, 3, 8}) {
+      FrameStats sn;
+      got.clear(0xdeadbeefu, -1.0f);
+      Renderer(RendererConfig{b, threads, 16}).render(scene, st, got, &sn);
+      const std::string what = std::string(backend_name(b)) + ", " + std::to_string(threads) + " threads, camera at " + std::to_string(distance);
+      EXPECT_TRUE(compare_buffers(ref, got).empty()) << what;
+      expect_same_triangle_fates(sn, s1, what);
+      EXPECT_EQ(sn.bin_entries, s1.bin_entries) << what;
+      EXPECT_EQ(sn.full_tile_entries, s1.full_tile_entries) << what;
+      EXPECT_EQ(sn.pixels_covered, s1.pixels_covered) << what;
+      EXPECT_EQ(sn.pixels_shaded, s1.pixels_shaded) << what;
+    }
+  }
+}
 
 TEST_P(BackendBitExact, DeterministicAcrossRunsAndThreads) {
   const Backend b = GetParam();

@@ -2,7 +2,12 @@
 // on the CPU, EGL surfaceless), timed side by side, with the two images compared and optionally
 // written out.
 //
-//   tilerast_peer [--scene NAME] [--threads N] [--frames N] [--out-dir DIR] [--size WxH]
+//   tilerast_peer [--scene NAME] [--threads N] [--gl-threads N] [--frames N] [--rounds N]
+//                 [--out-dir DIR] [--size WxH]
+//
+// --threads: tilerast's threads (default: every core); --gl-threads: LP_NUM_THREADS for llvmpipe
+// (default: the same). llvmpipe reads it once per process, so finding its best setting takes one
+// run per value (bench/run_bench.sh --peer does 1 and 2).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -33,7 +38,8 @@ double median(std::vector<double> v) {
 [[noreturn]] void usage(const char* msg) {
   std::fprintf(stderr,
                "tilerast_peer: %s\n"
-               "usage: tilerast_peer [--scene NAME] [--threads N] [--frames N] [--out-dir DIR] [--size WxH]\n"
+               "usage: tilerast_peer [--scene NAME] [--threads N] [--gl-threads N] [--frames N] [--rounds N] [--out-dir DIR] "
+               "[--size WxH]\n"
                "  scenes: %s\n",
                msg, tr::canonical_scene_list().c_str());
   std::exit(2);
@@ -50,7 +56,7 @@ int parse_int(const char* s, const char* what, int lo, int hi) {
 
 int main(int argc, char** argv) {
   std::string scene_name, out_dir;
-  int threads = 0, frames = 30, size_w = 0, size_h = 0;
+  int threads = 0, gl_threads = 0, frames = 30, rounds = 3, size_w = 0, size_h = 0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> const char* {
@@ -62,8 +68,12 @@ int main(int argc, char** argv) {
       if (tr::find_scene(scene_name) == nullptr) usage(("unknown scene: " + scene_name).c_str());
     } else if (a == "--threads") {
       threads = parse_int(value(), "--threads", 1, 1024);
+    } else if (a == "--gl-threads") {
+      gl_threads = parse_int(value(), "--gl-threads", 1, 1024);
     } else if (a == "--frames") {
       frames = parse_int(value(), "--frames", 1, 100000);
+    } else if (a == "--rounds") {
+      rounds = parse_int(value(), "--rounds", 1, 1000);
     } else if (a == "--out-dir") {
       out_dir = value();
     } else if (a == "--size") {
@@ -79,9 +89,10 @@ int main(int argc, char** argv) {
     }
   }
   if (threads == 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (gl_threads == 0) gl_threads = threads;
 
   // llvmpipe reads LP_NUM_THREADS when its screen is created: before any EGL call.
-  tr::peer::configure_llvmpipe_env(threads);
+  tr::peer::configure_llvmpipe_env(gl_threads);
   std::string reason;
   std::unique_ptr<tr::peer::GlPeer> gl = tr::peer::GlPeer::create(&reason);
   if (!gl) {
@@ -95,9 +106,10 @@ int main(int argc, char** argv) {
   tr::SceneBuilder builder;
 
   std::printf("GL_RENDERER: %s\nGL_VERSION: %s\n", gl->renderer().c_str(), gl->version().c_str());
-  std::printf("tilerast backend %s, %d threads; LP_NUM_THREADS=%d; %d frames per scene (frame k rotates k deg); "
-              "medians of per-frame wall time (tilerast: render(); llvmpipe: clear + draw + glFinish)\n\n",
-              tr::backend_name(backend), threads, threads, frames);
+  std::printf("tilerast backend %s, %d threads; LP_NUM_THREADS=%d; %d frames per scene (frame k rotates k deg), "
+              "%d rounds of each renderer drawing all of them in a row, alternating; medians of per-frame wall time "
+              "(tilerast: render(); llvmpipe: clear + draw + glFinish)\n\n",
+              tr::backend_name(backend), threads, gl_threads, frames, rounds);
   std::printf("| scene | size | tilerast ms (median) | llvmpipe ms (median) | ratio (llvmpipe / tilerast) "
               "| PSNR dB (frame 0) | pixels > 8 levels |\n");
   std::printf("| --- | --- | ---: | ---: | ---: | ---: | ---: |\n");
@@ -129,17 +141,24 @@ int main(int argc, char** argv) {
                     tr::ImageView{gl_pixels.data(), spec.width, spec.height, spec.width});
     }
 
-    // Interleaved (tilerast frame k, then llvmpipe frame k) so that load from other processes on a
-    // shared machine falls on both sides alike rather than on whichever block ran during it.
+    // Each renderer draws the whole sequence in a row, as an animation or a benchmark loop does,
+    // so each is timed in its steady state (its caches and worker threads warm); the renderers
+    // alternate for several rounds so that load from other processes on a shared machine falls on
+    // both alike. (Interleaving single frames instead charged each frame with the other renderer
+    // having evicted its caches and let its workers fall asleep: tilerast's 0.23 ms console frame
+    // measured 0.33 ms that way.)
     std::vector<double> t_ms, g_ms;
-    for (int k = 0; k < frames; ++k) {
-      const auto t0 = Clock::now();
-      renderer.render(scenes[k], settings, fb);
-      const auto t1 = Clock::now();
-      gl->render(scenes[k], spec.shading, spec.width, spec.height);
-      const auto t2 = Clock::now();
-      t_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-      g_ms.push_back(std::chrono::duration<double, std::milli>(t2 - t1).count());
+    for (int r = 0; r < rounds; ++r) {
+      for (int k = 0; k < frames; ++k) {
+        const auto t0 = Clock::now();
+        renderer.render(scenes[k], settings, fb);
+        t_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      }
+      for (int k = 0; k < frames; ++k) {
+        const auto t0 = Clock::now();
+        gl->render(scenes[k], spec.shading, spec.width, spec.height);
+        g_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      }
     }
     const double tm = median(t_ms), gm = median(g_ms);
     char psnr[32];

@@ -1,5 +1,6 @@
 #include "pipeline/primitive_stage.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -20,6 +21,7 @@ struct Emitter {
   PrimitiveOutput& out;
   BinStats bin_stats;
   uint32_t triangle_bytes;
+  bool counted = true;  // false: another band counts this triangle (banded frames)
 
   // Returns true when the triangle reached the raster stage.
   bool emit(const SetupInput& in, const SetupParams& sp, SetupResult& result) {
@@ -42,8 +44,8 @@ struct Emitter {
     result = setup_triangle(in, sp, t);
     if (result != SetupResult::Ok) return false;
     const uint32_t ref = out.bins->commit(triangle_bytes);
-    out.bins->bin(*t, ref, *p.grid, bin_stats);
-    ++out.stats->screen_triangles;
+    out.bins->bin(*t, ref, *p.grid, bin_stats, p.band);
+    if (counted) ++out.stats->screen_triangles;
     return true;
   }
 };
@@ -71,6 +73,8 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
   sp.draw = p.draw_of_material[0];
   const bool cull_back = sp.cull == CullMode::Back, cull_front = sp.cull == CullMode::Front;
   uint64_t n_invalid = 0, n_outside = 0, n_degenerate = 0, n_backface = 0;
+  const bool banded = p.band.count > 1, band_zero = p.band.index == 0;
+  const int height = sp.viewport.height;
 
   for (std::size_t tri = tri_begin; tri < tri_end; ++tri) {
     const uint32_t i0 = indices[3 * tri], i1 = indices[3 * tri + 1], i2 = indices[3 * tri + 2];
@@ -111,9 +115,20 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
         ++n_backface;
         continue;
       }
+      if (banded) {
+        // The pixel rows setup will give the triangle (its bounding box, clamped to the frame):
+        // skipped when they miss the band's tile rows; counted by the band of the first row.
+        const int64_t min_y = std::min({s0.y, s1.y, s2.y}), max_y = std::max({s0.y, s1.y, s2.y});
+        const int row0 = std::max(first_centre_at_or_after(min_y), 0), row1 = std::min(first_centre_at_or_after(max_y), height);
+        const int tr0 = std::min(row0, height - 1) >> p.grid->shift, tr1 = std::max(row1 - 1, row0) >> p.grid->shift;
+        em.counted = p.band.has_row(tr0);
+        if (!em.counted && (row0 >= row1 || !p.band.reaches(tr0, std::min(tr1, p.grid->tiles_y - 1)))) continue;
+      }
       light_face();
       const SetupInput in{{s0, s1, s2}, {vb.varyings(i0), vb.varyings(i1), vb.varyings(i2)}};
-      if (em.emit(in, sp, result)) {
+      const bool drawn = em.emit(in, sp, result);
+      if (!em.counted) continue;
+      if (drawn) {
         ++st.drawn;
       } else if (result == SetupResult::Backface) {
         ++st.culled_backface;
@@ -127,17 +142,21 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
 
     // Clipping. Facing comes from the clip-space vertices (valid with vertices behind the eye);
     // pieces whose snapped area disagrees with it are slivers and are dropped as degenerate.
-    ++st.clipped;
+    // (In a banded frame every band clips the triangle and bins its pieces to its own rows; band
+    // 0 counts it.)
+    em.counted = band_zero;
+    auto count = [&](uint64_t& counter) { counter += band_zero ? 1 : 0; };
+    count(st.clipped);
     const glm::vec4 k0 = clip_position(p.mvp, mesh.positions[i0]), k1 = clip_position(p.mvp, mesh.positions[i1]),
                     k2 = clip_position(p.mvp, mesh.positions[i2]);
     const double orient = homogeneous_orientation(k0, k1, k2);
     if (orient == 0.0 || !std::isfinite(orient)) {
-      ++st.dropped_degenerate;
+      count(st.dropped_degenerate);
       continue;
     }
     const bool front = orient > 0.0;
     if ((sp.cull == CullMode::Back && !front) || (sp.cull == CullMode::Front && front)) {
-      ++st.culled_backface;
+      count(st.culled_backface);
       continue;
     }
     light_face();
@@ -159,7 +178,7 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
       projected_ok = projected_ok && projection_in_range(projected[k]);
     }
     if (!projected_ok) {  // a degenerate projection (w = 0 on the clip volume's edge): nothing to draw
-      ++st.dropped_invalid;
+      count(st.dropped_invalid);
       continue;
     }
     bool any = false, any_empty = false;
@@ -168,16 +187,18 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
       if (em.emit(in, piece, result)) any = true;
       else if (result == SetupResult::Empty) any_empty = true;
     }
-    if (any) ++st.drawn;
-    else if (n == 0) ++st.culled_outside;
-    else if (any_empty) ++st.dropped_empty;
-    else ++st.dropped_degenerate;
+    if (any) count(st.drawn);
+    else if (n == 0) count(st.culled_outside);
+    else if (any_empty) count(st.dropped_empty);
+    else count(st.dropped_degenerate);
   }
-  st.triangles_submitted += tri_end - tri_begin;
-  st.dropped_invalid += n_invalid;
-  st.culled_outside += n_outside;
-  st.dropped_degenerate += n_degenerate;
-  st.culled_backface += n_backface;
+  if (band_zero) {  // the outcomes decided before the band test, the same in every band
+    st.triangles_submitted += tri_end - tri_begin;
+    st.dropped_invalid += n_invalid;
+    st.culled_outside += n_outside;
+    st.dropped_degenerate += n_degenerate;
+    st.culled_backface += n_backface;
+  }
   st.bin_entries += em.bin_stats.entries;
   st.full_tile_entries += em.bin_stats.full_tiles;
 }

@@ -28,6 +28,11 @@ struct PrimitiveStageParams {
   bool point_lights = false;
   bool wireframe = false;                // emit edges of visible triangles instead of binning them
   const TileGrid* grid = nullptr;
+  // A banded frame (renderer.cpp) runs this stage once per band over every triangle. This pass
+  // sets up only the triangles that reach the band's tile rows and bins them only there; each
+  // triangle is counted in exactly one band (see TileBand), so the bands' statistics add up to
+  // those of an unbanded frame.
+  TileBand band;
 };
 
 struct PrimitiveOutput {

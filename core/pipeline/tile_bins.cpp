@@ -37,7 +37,7 @@ void ChunkBins::grow(uint32_t bytes) {
 
 void ChunkBins::overflow() { throw std::length_error("geometry chunk arena overflow"); }
 
-void ChunkBins::bin_large(const ScreenTriangle& t, uint32_t ref, const TileGrid& g, BinStats& stats) {
+void ChunkBins::bin_large(const ScreenTriangle& t, uint32_t ref, const TileGrid& g, BinStats& stats, TileBand band) {
   const int tx0 = t.bx0 >> g.shift, tx1 = (t.bx1 - 1) >> g.shift;
   const int ty0 = t.by0 >> g.shift, ty1 = (t.by1 - 1) >> g.shift;
   // Larger triangles: test the extreme pixel centres of each tile (an affine function is extreme
@@ -45,6 +45,7 @@ void ChunkBins::bin_large(const ScreenTriangle& t, uint32_t ref, const TileGrid&
   // at all four -> every pixel covered, and the tile gets the no-coverage-test fast path.
   const EdgeFunctions e = make_edge_functions(t.x, t.y);
   for (int ty = ty0; ty <= ty1; ++ty) {
+    if (!band.has_row(ty)) continue;
     for (int tx = tx0; tx <= tx1; ++tx) {
       const int tile = ty * g.tiles_x + tx;
       const TileRect r = g.rect(tile);

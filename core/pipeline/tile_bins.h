@@ -20,6 +20,20 @@ struct TileGrid {
   TileRect rect(int tile) const;
 };
 
+// The tile rows r with r % count == index (all rows when count is 1).
+struct TileBand {
+  int index = 0, count = 1;
+
+  bool has_row(int r) const { return r % count == index; }
+  // Whether the rows [r0, r1] include one of the band's.
+  bool reaches(int r0, int r1) const {
+    if (r1 - r0 + 1 >= count) return true;
+    for (int r = r0; r <= r1; ++r)
+      if (has_row(r)) return true;
+    return false;
+  }
+};
+
 struct BinStats {
   uint64_t entries = 0, full_tiles = 0;
 };
@@ -49,15 +63,17 @@ class alignas(64) ChunkBins {
 
   // Bins the triangle committed as `ref` to the tiles it touches. Most triangles lie in one tile
   // and take the inline path.
-  void bin(const ScreenTriangle& t, uint32_t ref, const TileGrid& g, BinStats& stats) {
+  // Only tiles in `band`'s rows get it.
+  void bin(const ScreenTriangle& t, uint32_t ref, const TileGrid& g, BinStats& stats, TileBand band = {}) {
     const int tx0 = t.bx0 >> g.shift, tx1 = (t.bx1 - 1) >> g.shift;
     const int ty0 = t.by0 >> g.shift, ty1 = (t.by1 - 1) >> g.shift;
     if (tx0 == tx1 && ty0 == ty1) {
+      if (!band.has_row(ty0)) return;
       entries_.push_back({static_cast<uint32_t>(ty0 * g.tiles_x + tx0), ref});
       ++stats.entries;
       return;
     }
-    bin_large(t, ref, g, stats);
+    bin_large(t, ref, g, stats, band);
   }
 
   // Sorts the references by tile (stable, so submission order is kept within a tile).
@@ -74,7 +90,7 @@ class alignas(64) ChunkBins {
   };
   void grow(uint32_t bytes);
   [[noreturn]] static void overflow();
-  void bin_large(const ScreenTriangle& t, uint32_t ref, const TileGrid& g, BinStats& stats);
+  void bin_large(const ScreenTriangle& t, uint32_t ref, const TileGrid& g, BinStats& stats, TileBand band);
 
   std::vector<std::byte> arena_;
   std::size_t used_ = 0;
