@@ -8,8 +8,9 @@
 # 3 repetitions of every benchmark: >= 1 s each for Scene/, Fillrate/, Stage/, Present/, and
 # >= 0.3 s each for Scaling/ (set in bench_scaling.cpp). The whole suite takes about 10 minutes on
 # 2 cores (the README's Performance section gives the measured time); under 15.
-# --peer: afterwards, tilerast_peer --threads 2 --frames 20 (tilerast against Mesa's llvmpipe on the
-# canonical scenes), when it was built (needs EGL + libOpenGL).
+# --peer: afterwards, tilerast_peer --threads 2 --frames 30 with llvmpipe on 2 and on 1 thread
+# (tilerast against Mesa's llvmpipe on the canonical scenes), when it was built (needs EGL +
+# libOpenGL).
 # Extra arguments go to tilerast_bench (e.g. --benchmark_filter='Scene/|Scaling/').
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -46,7 +47,11 @@ python3 bench/bench_plot.py build/bench.json build/bench-scaling.png
 if [[ $peer == 1 ]]; then
   echo
   if [[ -x build/release/bench/peer/tilerast_peer ]]; then
-    ./build/release/bench/peer/tilerast_peer --threads 2 --frames 20
+    # llvmpipe at both of its thread settings (LP_NUM_THREADS is read once per process); the
+    # README compares against the faster one.
+    ./build/release/bench/peer/tilerast_peer --threads 2 --gl-threads 2 --frames 30
+    echo
+    ./build/release/bench/peer/tilerast_peer --threads 2 --gl-threads 1 --frames 30
   else
     echo "tilerast_peer was not built (EGL/libOpenGL missing); peer comparison skipped"
   fi

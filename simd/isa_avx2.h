@@ -63,21 +63,21 @@ static inline vi gather_i(const uint32_t* base, vi idx, vm active) {
   return _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), reinterpret_cast<const int*>(base), idx, active, 4);
 }
 
-// Pixel blocks for small triangles: 4 x 2 (two 16-byte rows per register).
+// Pixel blocks for small triangles: 4 x 2 (two 16-byte rows per register), at any pixel (unaligned).
 inline constexpr int kBlockW = 4, kBlockH = 2;
 static inline vi block_lane_dx() { return _mm256_setr_epi32(0, 1, 2, 3, 0, 1, 2, 3); }
 static inline vi block_lane_dy() { return _mm256_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1); }
 static inline vi load_block_i(const uint32_t* p, std::ptrdiff_t stride) {
-  return _mm256_set_m128i(_mm_load_si128(reinterpret_cast<const __m128i*>(p + stride)), _mm_load_si128(reinterpret_cast<const __m128i*>(p)));
+  return _mm256_set_m128i(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p + stride)), _mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
 }
-static inline vf load_block_f(const float* p, std::ptrdiff_t stride) { return _mm256_set_m128(_mm_load_ps(p + stride), _mm_load_ps(p)); }
+static inline vf load_block_f(const float* p, std::ptrdiff_t stride) { return _mm256_set_m128(_mm_loadu_ps(p + stride), _mm_loadu_ps(p)); }
 static inline void store_block_i(uint32_t* p, std::ptrdiff_t stride, vi a) {
-  _mm_store_si128(reinterpret_cast<__m128i*>(p), _mm256_castsi256_si128(a));
-  _mm_store_si128(reinterpret_cast<__m128i*>(p + stride), _mm256_extracti128_si256(a, 1));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(p), _mm256_castsi256_si128(a));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(p + stride), _mm256_extracti128_si256(a, 1));
 }
 static inline void store_block_f(float* p, std::ptrdiff_t stride, vf a) {
-  _mm_store_ps(p, _mm256_castps256_ps128(a));
-  _mm_store_ps(p + stride, _mm256_extractf128_ps(a, 1));
+  _mm_storeu_ps(p, _mm256_castps256_ps128(a));
+  _mm_storeu_ps(p + stride, _mm256_extractf128_ps(a, 1));
 }
 
 }  // namespace tr::avx2

@@ -74,33 +74,34 @@ static inline vi gather_i(const uint32_t* base, vi idx, vm active) {
   return out;
 }
 
-// Pixel blocks for small triangles: 4 x 4 (four 16-byte rows per register).
+// Pixel blocks for small triangles: 4 x 4 (four 16-byte rows per register), at any pixel: a block
+// is placed on a triangle that fits in one (kernel.inl), so the rows need not be aligned.
 inline constexpr int kBlockW = 4, kBlockH = 4;
 static inline vi block_lane_dx() { return _mm512_setr_epi32(0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3); }
 static inline vi block_lane_dy() { return _mm512_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3); }
 static inline vi load_block_i(const uint32_t* p, std::ptrdiff_t stride) {
-  vi v = _mm512_castsi128_si512(_mm_load_si128(reinterpret_cast<const __m128i*>(p)));
-  v = _mm512_inserti32x4(v, _mm_load_si128(reinterpret_cast<const __m128i*>(p + stride)), 1);
-  v = _mm512_inserti32x4(v, _mm_load_si128(reinterpret_cast<const __m128i*>(p + 2 * stride)), 2);
-  return _mm512_inserti32x4(v, _mm_load_si128(reinterpret_cast<const __m128i*>(p + 3 * stride)), 3);
+  vi v = _mm512_castsi128_si512(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
+  v = _mm512_inserti32x4(v, _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + stride)), 1);
+  v = _mm512_inserti32x4(v, _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 2 * stride)), 2);
+  return _mm512_inserti32x4(v, _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 3 * stride)), 3);
 }
 static inline vf load_block_f(const float* p, std::ptrdiff_t stride) {
-  vf v = _mm512_castps128_ps512(_mm_load_ps(p));
-  v = _mm512_insertf32x4(v, _mm_load_ps(p + stride), 1);
-  v = _mm512_insertf32x4(v, _mm_load_ps(p + 2 * stride), 2);
-  return _mm512_insertf32x4(v, _mm_load_ps(p + 3 * stride), 3);
+  vf v = _mm512_castps128_ps512(_mm_loadu_ps(p));
+  v = _mm512_insertf32x4(v, _mm_loadu_ps(p + stride), 1);
+  v = _mm512_insertf32x4(v, _mm_loadu_ps(p + 2 * stride), 2);
+  return _mm512_insertf32x4(v, _mm_loadu_ps(p + 3 * stride), 3);
 }
 static inline void store_block_i(uint32_t* p, std::ptrdiff_t stride, vi a) {
-  _mm_store_si128(reinterpret_cast<__m128i*>(p), _mm512_castsi512_si128(a));
-  _mm_store_si128(reinterpret_cast<__m128i*>(p + stride), _mm512_extracti32x4_epi32(a, 1));
-  _mm_store_si128(reinterpret_cast<__m128i*>(p + 2 * stride), _mm512_extracti32x4_epi32(a, 2));
-  _mm_store_si128(reinterpret_cast<__m128i*>(p + 3 * stride), _mm512_extracti32x4_epi32(a, 3));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(p), _mm512_castsi512_si128(a));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(p + stride), _mm512_extracti32x4_epi32(a, 1));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(p + 2 * stride), _mm512_extracti32x4_epi32(a, 2));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(p + 3 * stride), _mm512_extracti32x4_epi32(a, 3));
 }
 static inline void store_block_f(float* p, std::ptrdiff_t stride, vf a) {
-  _mm_store_ps(p, _mm512_castps512_ps128(a));
-  _mm_store_ps(p + stride, _mm512_extractf32x4_ps(a, 1));
-  _mm_store_ps(p + 2 * stride, _mm512_extractf32x4_ps(a, 2));
-  _mm_store_ps(p + 3 * stride, _mm512_extractf32x4_ps(a, 3));
+  _mm_storeu_ps(p, _mm512_castps512_ps128(a));
+  _mm_storeu_ps(p + stride, _mm512_extractf32x4_ps(a, 1));
+  _mm_storeu_ps(p + 2 * stride, _mm512_extractf32x4_ps(a, 2));
+  _mm_storeu_ps(p + 3 * stride, _mm512_extractf32x4_ps(a, 3));
 }
 
 }  // namespace tr::avx512

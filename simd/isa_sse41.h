@@ -71,13 +71,13 @@ static inline vi gather_i(const uint32_t* base, vi idx, vm active) {
   return _mm_load_si128(reinterpret_cast<const __m128i*>(out));
 }
 
-// Pixel blocks for small triangles: 4 x 1 here (a row group).
+// Pixel blocks for small triangles: 4 x 1 here, at any pixel (unaligned).
 inline constexpr int kBlockW = 4, kBlockH = 1;
 static inline vi block_lane_dx() { return _mm_setr_epi32(0, 1, 2, 3); }
 static inline vi block_lane_dy() { return _mm_setzero_si128(); }
-static inline vi load_block_i(const uint32_t* p, std::ptrdiff_t) { return load_i(p); }
-static inline vf load_block_f(const float* p, std::ptrdiff_t) { return load_f(p); }
-static inline void store_block_i(uint32_t* p, std::ptrdiff_t, vi a) { store_i(p, a); }
-static inline void store_block_f(float* p, std::ptrdiff_t, vf a) { store_f(p, a); }
+static inline vi load_block_i(const uint32_t* p, std::ptrdiff_t) { return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p)); }
+static inline vf load_block_f(const float* p, std::ptrdiff_t) { return _mm_loadu_ps(p); }
+static inline void store_block_i(uint32_t* p, std::ptrdiff_t, vi a) { _mm_storeu_si128(reinterpret_cast<__m128i*>(p), a); }
+static inline void store_block_f(float* p, std::ptrdiff_t, vf a) { _mm_storeu_ps(p, a); }
 
 }  // namespace tr::sse41

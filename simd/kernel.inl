@@ -195,12 +195,19 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
     }
     const vi vx_lo = vi_set1(x_lo), vx_hi = vi_set1(x_hi), vy_lo = vi_set1(y_begin), vy_hi = vi_set1(y_end);
     const std::ptrdiff_t stride = rt.stride;
-    for (int by = y_begin & ~(kBlockH - 1); by < y_end; by += kBlockH) {
+    // Blocks sit on the multiples of the block size, except along a side where the triangle's
+    // pixels fit in one block: there the block starts at them (moved back inside the tile if it
+    // would leave it; another worker may be drawing the next tile), so a triangle of a few pixels
+    // is one block instead of up to four. (A tile narrower than a block only occurs at the frame's
+    // right or bottom edge, where rows and columns are padded; the aligned placement is kept there.)
+    const int first_bx = x_hi - x_lo <= kBlockW && rect.x1 - rect.x0 >= kBlockW ? imin(x_lo, rect.x1 - kBlockW) : x_lo & ~(kBlockW - 1);
+    const int first_by = y_end - y_begin <= kBlockH && rect.y1 - rect.y0 >= kBlockH ? imin(y_begin, rect.y1 - kBlockH) : y_begin & ~(kBlockH - 1);
+    for (int by = first_by; by < y_end; by += kBlockH) {
       const vi y = vi_add(vi_set1(by), ldy);
       const vm rows_in = m_and(m_ge_i(y, vy_lo), m_lt_i(y, vy_hi));
       const vf fy = vf_add(vf_from_vi(vi_sub(y, vi_set1(t.by0))), vf_set1(0.5f));
       bool planes_ready = false;
-      for (int bx = x_lo & ~(kBlockW - 1); bx < x_hi; bx += kBlockW) {
+      for (int bx = first_bx; bx < x_hi; bx += kBlockW) {
         const vi x = vi_add(vi_set1(bx), ldx);
         vm inside = m_and(rows_in, m_and(m_ge_i(x, vx_lo), m_lt_i(x, vx_hi)));
         for (int i = 0; i < 3; ++i) {
