@@ -32,6 +32,7 @@
 #include "scene/canonical_scenes.h"
 #include "scene/model.h"
 #include "scene/texture.h"
+#include "test_util.h"
 
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 #define TILERAST_SANITIZED 1
@@ -530,49 +531,24 @@ TEST_P(BackendBitExact, DeterministicAcrossRunsAndThreads) {
 // Translation invariance: attribute planes are relative to the triangle's bounding box, so moving
 // a triangle by whole pixels (inside the frame) must move its pixels exactly, colour and depth.
 
-struct ScreenTri {
-  int32_t x[3], y[3];
-  float inv_w[3];
-  float var[3][3];
-};
-
-void raster_with(Backend b, Framebuffer& fb, const std::vector<ScreenTri>& tris, int tile, int32_t shift_x,
+// The tests' shared raster path (test_util.h: setup, binning, tile raster; Gouraud on the three
+// varyings, so colour follows the attribute planes) on `b`, every triangle moved by whole pixels.
+void raster_with(Backend b, Framebuffer& fb, const std::vector<test::TestTri>& tris, int tile, int32_t shift_x,
                  int32_t shift_y) {
-  DrawState ds;  // Gouraud on three varyings: colour follows the attribute planes
-  ds.mode = ShadingMode::Gouraud;
-  ds.perspective = true;
-  ds.base[0] = ds.base[1] = ds.base[2] = 1.0f;
-  ds.light_plane = 0;
-  ds.plane_count = 3;
-  const TileGrid grid(fb.width(), fb.height(), tile);
-  const uint32_t bytes = screen_triangle_bytes(3);
-  ChunkBins bins;
-  bins.reset(grid.count());
-  BinStats bs;
-  for (const ScreenTri& t : tris) {
-    SetupInput in;
+  std::vector<test::TestTri> moved = tris;
+  for (test::TestTri& t : moved) {
     for (int i = 0; i < 3; ++i) {
-      in.v[i] = ProjectedVertex{t.x[i] + shift_x * kSubpixelOne, t.y[i] + shift_y * kSubpixelOne, t.inv_w[i], t.inv_w[i]};
-      in.var[i] = t.var[i];
+      t.x[i] += shift_x * kSubpixelOne;
+      t.y[i] += shift_y * kSubpixelOne;
     }
-    SetupParams sp;
-    sp.viewport = {fb.width(), fb.height()};
-    sp.cull = CullMode::None;
-    sp.perspective = true;
-    sp.varying_count = 3;
-    ScreenTriangle* st = bins.reserve(bytes);
-    if (setup_triangle(in, sp, st) != SetupResult::Ok) continue;
-    bins.bin(*st, bins.commit(bytes), grid, bs);
   }
-  bins.finalize(grid.count());
-  const RasterTarget target{fb.color_row(0), fb.depth_row(0), nullptr, fb.stride()};
-  const RasterTileFn fn = backend_raster_fn(b);
-  RasterCounters counters;
-  for (int tile_index = 0; tile_index < grid.count(); ++tile_index) {
-    const BinRange range = bins.range(tile_index);
-    const TileWork work{target, grid.rect(tile_index), &ds, &range, range.count ? 1 : 0, pack_rgba(0, 0, 0), true};
-    fn(work, counters);
-  }
+  test::RasterOptions o;
+  o.tile_size = tile;
+  o.gouraud = true;
+  const Backend saved = test::test_backend();
+  test::test_backend() = b;
+  test::raster_triangles(fb, moved, o);
+  test::test_backend() = saved;
 }
 
 TEST_P(BackendBitExact, WholePixelTranslationShiftsPixelsExactly) {
@@ -584,8 +560,8 @@ TEST_P(BackendBitExact, WholePixelTranslationShiftsPixelsExactly) {
   std::uniform_real_distribution<float> w(0.2f, 4.0f), v(0.0f, 1.0f);
   const int sets = quick_mode() ? 4 : 24;
   for (int set = 0; set < sets; ++set) {
-    std::vector<ScreenTri> tris(1 + set % 5);
-    for (ScreenTri& t : tris) {
+    std::vector<test::TestTri> tris(1 + set % 5);
+    for (test::TestTri& t : tris) {
       for (int i = 0; i < 3; ++i) {
         t.x[i] = coord_x(rng);
         t.y[i] = coord_y(rng);

@@ -612,15 +612,21 @@ bool checker_dark(double u, double v) {
   return ((tx / 32 + row / 32) % 2) != 0;
 }
 
-TEST(PipelineCanonicalScenes, Spot1080pFrame30Golden) {
-  const Scene scene = builder().build(*find_scene("spot-1080p"), 30);
-  Framebuffer fb(1920, 1080);
+// A 1920x1080 canonical scene's frame on the scalar reference, with the checks every one of them
+// passes: all its triangles submitted, the model at the centre, the clear colour in the corners.
+void render_1080p_frame(const char* name, int frame, uint64_t triangles, Framebuffer& fb) {
+  const Scene scene = builder().build(*find_scene(name), frame);
   Renderer r(RendererConfig{Backend::Scalar, 2, 0});
   FrameStats st;
   r.render(scene, settings(ShadingMode::Phong, CullMode::Back), fb, &st);
-  EXPECT_EQ(st.triangles_submitted, 5856u);
+  EXPECT_EQ(st.triangles_submitted, triangles);
   EXPECT_NE(fb.pixel(960, 540), kClear);
   for (auto [x, y] : {std::pair{0, 0}, {1919, 0}, {0, 1079}, {1919, 1079}}) EXPECT_EQ(fb.pixel(x, y), kClear);
+}
+
+TEST(PipelineCanonicalScenes, Spot1080pFrame30Golden) {
+  Framebuffer fb(1920, 1080);
+  render_1080p_frame("spot-1080p", 30, 5856, fb);
   const int drawn = drawn_pixels(fb);
   EXPECT_GT(drawn, 150000);
   EXPECT_LT(drawn, 200000);
@@ -644,14 +650,8 @@ TEST(PipelineCanonicalScenes, Spot1080pFrame30Golden) {
 }
 
 TEST(PipelineCanonicalScenes, Bunny1080pFrame0IsNotMirrored) {
-  const Scene scene = builder().build(*find_scene("bunny-1080p"), 0);
   Framebuffer fb(1920, 1080);
-  Renderer r(RendererConfig{Backend::Scalar, 2, 0});
-  FrameStats st;
-  r.render(scene, settings(ShadingMode::Phong, CullMode::Back), fb, &st);
-  EXPECT_EQ(st.triangles_submitted, 69451u);
-  EXPECT_NE(fb.pixel(960, 540), kClear);
-  for (auto [x, y] : {std::pair{0, 0}, {1919, 0}, {0, 1079}, {1919, 1079}}) EXPECT_EQ(fb.pixel(x, y), kClear);
+  render_1080p_frame("bunny-1080p", 0, 69451, fb);
   int left = 0, right = 0, top = 0, bottom = 0;
   for (int y = 0; y < 1080; ++y)
     for (int x = 0; x < 1920; ++x)
