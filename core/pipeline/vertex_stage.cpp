@@ -1,9 +1,8 @@
 #include "pipeline/vertex_stage.h"
 
-#if defined(__SSE2__)
-#include <emmintrin.h>
+#include <emmintrin.h>  // SSE2 is part of x86-64: the loops below need no dispatch
 #include <xmmintrin.h>
-#endif
+
 #include <climits>
 
 #include "pipeline/shade_scalar.h"
@@ -12,7 +11,6 @@ namespace tr {
 
 namespace {
 
-#if defined(__SSE2__)
 // Four packed glm::vec3 (48 bytes) into x, y and z lanes. The three loads hold
 // a = x0 y0 z0 x1, b = y1 z1 x2 y2, c = z2 x3 y3 z3.
 inline void load_xyz4(const float* src, __m128& x, __m128& y, __m128& z) {
@@ -120,7 +118,6 @@ std::size_t positions_sse2(const Mesh& mesh, const VertexStageParams& p, std::si
   }
   return v;
 }
-#endif
 
 }  // namespace
 
@@ -138,10 +135,8 @@ void run_vertex_stage(const Mesh& mesh, const VertexStageParams& p, std::size_t 
   // Positions: clip space, outcode, snapped screen position. Written out rather than through
   // glm::mat4 * vec4 so the loop stays tight; the arithmetic is GLM's, term for term
   // ((m0 x + m1 y) + (m2 z + m3 w), with w = 1), so the results are the same bits.
-  std::size_t scalar_from = begin;
-#if defined(__SSE2__)
-  scalar_from = positions_sse2(mesh, p, begin, end, out);
-#endif
+  // Four at a time, then the last few one by one.
+  const std::size_t scalar_from = positions_sse2(mesh, p, begin, end, out);
   const glm::mat4& m = p.xf.mvp;
   const glm::vec3* pos = mesh.positions.data();
   for (std::size_t v = scalar_from; v < end; ++v) {
@@ -172,11 +167,8 @@ void run_vertex_stage(const Mesh& mesh, const VertexStageParams& p, std::size_t 
   }
   const bool need_world = L.world_positions || L.world >= 0 || (L.light >= 0 && p.point_lights);
   if (!need_world && L.normal < 0 && L.light < 0) return;
-  std::size_t per_vertex_from = begin;
-#if defined(__SSE2__)
-  // Phong without point lights (the canonical scenes) needs only the normals.
-  if (!need_world && L.light < 0) per_vertex_from = normals_sse2(mesh, p, begin, end, out);
-#endif
+  // Phong without point lights (the canonical scenes) needs only the normals: four at a time.
+  const std::size_t per_vertex_from = !need_world && L.light < 0 ? normals_sse2(mesh, p, begin, end, out) : begin;
   for (std::size_t v = per_vertex_from; v < end; ++v) {
     glm::vec3 world(0.0f), normal(0.0f);
     if (need_world) world = glm::vec3(p.xf.model * glm::vec4(mesh.positions[v], 1.0f));
