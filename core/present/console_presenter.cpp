@@ -1,4 +1,5 @@
 #include "present/console_presenter.h"
+#include "present/terminal.h"
 
 #include <climits>
 
@@ -408,7 +409,7 @@ std::string_view ConsolePresenter::naive_encode(const ImageView& image) {
 bool ConsolePresenter::drain(int fd, int timeout_ms, int64_t& written) {
   const int64_t deadline = timeout_ms < 0 ? 0 : now_ns() + int64_t(timeout_ms) * 1000000;
   while (pending_begin_ < pending_end_) {
-    const ssize_t n = ::write(fd, buf_.get() + pending_begin_, pending_end_ - pending_begin_);
+    const ssize_t n = terminal_write(fd, buf_.get() + pending_begin_, pending_end_ - pending_begin_);
     if (n > 0) {
       pending_begin_ += std::size_t(n);
       written += n;
@@ -495,7 +496,7 @@ PresentResult ConsolePresenter::present(const ImageView& image, int fd) {
   std::size_t off = 0;
   int error = 0;
   while (off < buf_len_) {
-    const ssize_t n = ::write(fd, buf_.get() + off, buf_len_ - off);
+    const ssize_t n = terminal_write(fd, buf_.get() + off, buf_len_ - off);
     if (n > 0) {
       off += std::size_t(n);
     } else if (n < 0 && errno == EINTR) {

@@ -3,6 +3,8 @@
 #include <poll.h>
 #include <signal.h>
 #include <sys/ioctl.h>
+#include <sys/syscall.h>
+#include <time.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -222,6 +224,41 @@ void write_all(int fd, const char* p, std::size_t n) {
   }
 }
 
+// The output gate (see terminal_write): 0 = free, a thread id = that thread is writing or a handler
+// on it holds the gate, kGateClosed = shut for good.
+constexpr int kGateClosed = -1;
+std::atomic<int> g_gate{0};
+static_assert(std::atomic<int>::is_always_lock_free, "signal handlers take the gate");
+
+int current_tid() { return static_cast<int>(::syscall(SYS_gettid)); }  // async-signal-safe
+
+int64_t monotonic_ns() {  // clock_gettime is async-signal-safe
+  timespec ts{};
+  ::clock_gettime(CLOCK_MONOTONIC, &ts);
+  return int64_t(ts.tv_sec) * 1000000000 + ts.tv_nsec;
+}
+
+// From a signal handler (or restore()): waits (at most 200 ms: a write to a terminal that stopped
+// reading may block) while another thread is inside write(), then sets the gate to `hold`. Returns
+// what put_gate() must put back: this thread's id when the handler interrupted this thread's own
+// write, kGateClosed when it was shut (it stays shut), else 0.
+int take_gate(int hold) {
+  const int me = current_tid();
+  const int64_t give_up = monotonic_ns() + 200 * 1000000;
+  for (;;) {
+    int cur = g_gate.load();
+    if (cur == kGateClosed) return cur;
+    if (cur == 0 || cur == me || monotonic_ns() > give_up) {
+      // (After the timeout the writer's own release fails, as the gate no longer holds its id.)
+      if (g_gate.compare_exchange_weak(cur, hold)) return cur == me ? me : 0;
+    }
+  }
+}
+
+void put_gate(int previous) {
+  if (previous != kGateClosed) g_gate.store(previous);
+}
+
 void restore_now() {
   write_all(g_state.out_fd, g_state.restore, g_state.restore_len);
   if (g_state.have_termios) ::tcsetattr(g_state.in_fd, TCSAFLUSH, &g_state.saved);
@@ -239,6 +276,7 @@ void on_death_signal(int sig) {
     errno = saved_errno;
     return;
   }
+  take_gate(kGateClosed);  // no frame output after this point
   if (g_state.active.exchange(0)) restore_now();
   // SA_RESETHAND made the action the default again; the signal is blocked while this handler
   // runs, so it is delivered (and kills) as soon as the handler returns. A hardware fault
@@ -249,15 +287,19 @@ void on_death_signal(int sig) {
 
 void on_stop_signal(int) {
   const int saved_errno = errno;
+  const int previous = take_gate(current_tid());  // held until the process runs again
   if (g_state.active) restore_now();
   ::raise(SIGSTOP);  // SIGSTOP cannot be ignored, even in an orphaned process group
+  put_gate(previous);
   errno = saved_errno;
 }
 
 void on_continue(int) {
   const int saved_errno = errno;
   if (g_state.active) {
+    const int previous = take_gate(current_tid());
     enter_now();
+    put_gate(previous);
     g_state.repaint = 1;
   }
   errno = saved_errno;
@@ -266,6 +308,8 @@ void on_continue(int) {
 void on_resize(int) { g_state.resized = 1; }
 
 void restore_at_exit() {
+  if (!g_state.active) return;
+  take_gate(kGateClosed);  // a thread still presenting at exit must not write after the restore
   if (g_state.active.exchange(0)) restore_now();
 }
 
@@ -318,6 +362,25 @@ std::optional<TerminalSize> Terminal::size_of(int fd) {
   return TerminalSize{ws.ws_col, ws.ws_row};
 }
 
+long terminal_write(int fd, const void* data, std::size_t n) {
+  thread_local const int me = current_tid();
+  for (;;) {
+    int cur = 0;
+    if (g_gate.compare_exchange_weak(cur, me)) break;
+    if (cur == kGateClosed) {
+      errno = EPIPE;
+      return -1;
+    }
+    // A handler on another thread holds the gate for a moment (or the process is being stopped).
+  }
+  const ssize_t w = ::write(fd, data, n);
+  const int saved_errno = errno;
+  int expected = me;
+  g_gate.compare_exchange_strong(expected, 0);  // unless a fatal signal's handler shut it meanwhile
+  errno = saved_errno;
+  return static_cast<long>(w);
+}
+
 std::optional<TerminalSize> Terminal::size() const {
   if (auto s = size_of(options_.out_fd)) return s;
   return size_of(options_.in_fd);
@@ -340,6 +403,7 @@ Terminal::Terminal(const Options& options) : options_(options) {
   g_state.resized = 0;
   g_state.repaint = 0;
   g_state.quit = 0;
+  g_gate.store(0);
   copy_into(g_state.enter, sizeof(g_state.enter), g_state.enter_len, enter_);
   copy_into(g_state.restore, sizeof(g_state.restore), g_state.restore_len, restore_);
   g_state.have_termios = ::isatty(options.in_fd) && ::tcgetattr(options.in_fd, &g_state.saved) == 0;
@@ -375,7 +439,9 @@ Terminal::~Terminal() { restore(); }
 void Terminal::restore() {
   if (!active_) return;
   active_ = false;
+  const int previous = take_gate(current_tid());
   if (g_state.active.exchange(0)) restore_now();
+  put_gate(previous);
   uninstall_handlers();
   if (g_have_alt_stack) {
     ::sigaltstack(&g_previous_alt_stack, nullptr);

@@ -73,6 +73,14 @@ class InputDecoder {
   int drag_col_ = 0, drag_row_ = 0;
 };
 
+// Every write of frame output goes through this, from whichever thread presents. A signal handler
+// that gives the terminal back (a fatal signal, Ctrl-Z) first waits for a write in progress on
+// another thread to finish (at most 200 ms) and holds the gate while it restores, so no part of a
+// frame reaches the terminal after the restore string. After a fatal signal the gate stays shut:
+// the call writes nothing and returns -1 with errno EPIPE (the process is about to die). Otherwise
+// it is write(2).
+long terminal_write(int fd, const void* data, std::size_t n);
+
 class Terminal {
  public:
   struct Options {
