@@ -1,6 +1,7 @@
 // The geometry front end's vectorized loops against their per-vertex definitions: the vertex
 // stage's outcodes and snapped positions must be exactly what outcode() and project_vertex() give
 // for each vertex on its own, including the lanes that hold NaN, infinity, w <= 0 or huge values.
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdio>
@@ -15,6 +16,7 @@
 #include <gtest/gtest.h>
 
 #include "pipeline/clip.h"
+#include "pipeline/edge_function.h"
 #include "pipeline/fixed_point.h"
 #include "pipeline/screen_triangle.h"
 #include "pipeline/setup.h"
@@ -209,6 +211,63 @@ TEST(FrontEndSetup, PlanesMatchTheDefinitionBitForBit) {
     }
   }
   EXPECT_GT(checked, 8000);
+}
+
+// Setup drops a triangle whose box holds a few pixel centres when it covers none of them. That
+// verdict must be the coverage definition's: a triangle setup keeps may still cover nothing when its
+// box is larger, but one it drops must cover nothing, and one with a small box it keeps must cover a
+// centre. Tiny triangles everywhere, at the frame's edges (boxes clamped) and reaching far outside.
+TEST(FrontEndSetup, SmallBoxEmptyExactlyWhenNoCentreIsCovered) {
+  std::mt19937 rng(7);
+  constexpr int kW = 64, kH = 48;
+  std::uniform_int_distribution<int32_t> anchor(-2 * kSubpixelOne, (kW + 2) * kSubpixelOne), near(-3 * kSubpixelOne, 3 * kSubpixelOne),
+      far(-40000 * kSubpixelOne, 40000 * kSubpixelOne);
+  alignas(16) std::byte storage[sizeof(ScreenTriangle) + 12 * kMaxAttributePlanes + 16];
+  ScreenTriangle* t = reinterpret_cast<ScreenTriangle*>(storage);
+  const float var[kMaxAttributePlanes] = {};
+  int dropped = 0, kept_small = 0;
+  for (int tri = 0; tri < 200000; ++tri) {
+    SetupInput in{};
+    const int32_t ox = anchor(rng), oy = anchor(rng) * kH / kW;
+    for (int i = 0; i < 3; ++i) {
+      const bool reach = tri % 7 == 0 && i == 2;  // one vertex far away: the box is the clamped corner
+      in.v[i].x = reach ? far(rng) : ox + near(rng);
+      in.v[i].y = reach ? far(rng) : oy + near(rng);
+      in.v[i].inv_w = in.v[i].depth = 1.0f;
+      in.var[i] = var;
+    }
+    SetupParams p;
+    p.viewport = {kW, kH};
+    p.cull = CullMode::None;
+    p.varying_count = 2;
+    const SetupResult r = setup_triangle(in, p, t);
+    if (r == SetupResult::Degenerate) continue;
+    // The box as setup defines it, and the definition's coverage over it.
+    int32_t xs[3], ys[3];
+    for (int i = 0; i < 3; ++i) xs[i] = in.v[i].x, ys[i] = in.v[i].y;
+    const int bx0 = std::max(first_centre_at_or_after(*std::min_element(xs, xs + 3)), 0);
+    const int bx1 = std::min(first_centre_at_or_after(*std::max_element(xs, xs + 3)), kW);
+    const int by0 = std::max(first_centre_at_or_after(*std::min_element(ys, ys + 3)), 0);
+    const int by1 = std::min(first_centre_at_or_after(*std::max_element(ys, ys + 3)), kH);
+    const EdgeFunctions e = make_edge_functions(xs, ys);
+    bool covered = false;
+    for (int y = by0; y < by1; ++y)
+      for (int x = bx0; x < bx1; ++x) covered = covered || e.covers_pixel(x, y);
+    const bool small_box = bx0 < bx1 && by0 < by1 && (bx1 - bx0) * (by1 - by0) <= 4;
+    if (r == SetupResult::Empty) {
+      ++dropped;
+      ASSERT_FALSE(covered) << "triangle " << tri << " covers a centre but was dropped";
+    } else {
+      ASSERT_EQ(r, SetupResult::Ok);
+      if (small_box) {
+        ++kept_small;
+        ASSERT_TRUE(covered) << "triangle " << tri << " has a box of " << (bx1 - bx0) << " x " << (by1 - by0)
+                             << " centres, covers none and was kept";
+      }
+    }
+  }
+  EXPECT_GT(dropped, 20000);
+  EXPECT_GT(kept_small, 20000);
 }
 
 }  // namespace

@@ -11,6 +11,39 @@ namespace tr {
 
 namespace {
 
+// Boxes of up to this many pixel centres are tested for a covered one before the planes are solved.
+// A triangle this small often covers no centre at all (a sliver passing between them): 39% of the
+// sphere-1m triangles with such a box, 38% of spot-console's (a fifth and a ninth of all their
+// triangles that reach setup). Caught here, such a triangle costs no planes, arena, bin entry or
+// raster work. Larger boxes rarely come out empty, and testing them costs more than it saves.
+constexpr int kProbedCentres = 4;
+
+// Whether the snapped triangle covers one of the (at most kProbedCentres) pixel centres of its box
+// of `w` columns, by the coverage definition itself (make_edge_functions' edge functions with the
+// top-left rule), so exactly the triangles that would draw nothing go. (64-bit: the box may be the
+// clamped corner of a triangle reaching far outside the frame.)
+bool covers_a_centre(const ScreenTriangle& t, int64_t area2, int w, int centres) {
+  const int64_t s = area2 > 0 ? 1 : -1;
+  const int64_t cx = pixel_centre_fixed(t.bx0), cy = pixel_centre_fixed(t.by0);
+  int64_t e0[3], step_x[3], step_y[3];
+  for (int i = 0; i < 3; ++i) {
+    const int j = i == 2 ? 0 : i + 1;
+    const int64_t dx = int64_t(t.x[j]) - t.x[i], dy = int64_t(t.y[j]) - t.y[i];
+    const int64_t a = -s * dy, b = s * dx;  // as make_edge_functions
+    const bool top_left = dy != 0 ? a > 0 : b > 0;
+    e0[i] = a * (cx - t.x[i]) + b * (cy - t.y[i]) - (top_left ? 0 : 1);
+    step_x[i] = a * kSubpixelOne;
+    step_y[i] = b * kSubpixelOne;
+  }
+  for (int k = 0; k < centres; ++k) {
+    const int64_t x = k % w, y = k / w;
+    const int64_t v0 = e0[0] + step_x[0] * x + step_y[0] * y, v1 = e0[1] + step_x[1] * x + step_y[1] * y,
+                  v2 = e0[2] + step_x[2] * x + step_y[2] * y;
+    if ((v0 | v1 | v2) >= 0) return true;  // all three non-negative
+  }
+  return false;
+}
+
 // Plane coefficients from the three vertex values of an attribute (see setup_triangle).
 class PlaneSolver {
  public:
@@ -62,13 +95,11 @@ static_assert(sizeof(Plane) == 12, "planes are three packed floats");
 SetupResult setup_triangle(const SetupInput& in, const SetupParams& p, ScreenTriangle* out) {
   // Facing first: most rejected triangles leave here (the signed area does not depend on which
   // vertex comes first, so it is taken before the rotation below).
-  {
-    const int32_t x[3] = {in.v[0].x, in.v[1].x, in.v[2].x}, y[3] = {in.v[0].y, in.v[1].y, in.v[2].y};
-    const int64_t area2 = signed_area2(x, y);
-    if (area2 == 0) return SetupResult::Degenerate;
-    const bool front = area2 < 0;
-    if ((p.cull == CullMode::Back && !front) || (p.cull == CullMode::Front && front)) return SetupResult::Backface;
-  }
+  const int32_t in_x[3] = {in.v[0].x, in.v[1].x, in.v[2].x}, in_y[3] = {in.v[0].y, in.v[1].y, in.v[2].y};
+  const int64_t area2 = signed_area2(in_x, in_y);
+  if (area2 == 0) return SetupResult::Degenerate;
+  const bool front = area2 < 0;
+  if ((p.cull == CullMode::Back && !front) || (p.cull == CullMode::Front && front)) return SetupResult::Backface;
   // Canonical rotation: start at the minimum (y, x). Rotation keeps the winding. The vertices are
   // copied to locals first: `out` might alias `in` as far as the compiler knows, and every store to
   // the triangle would otherwise force the inputs to be read again.
@@ -102,6 +133,8 @@ SetupResult setup_triangle(const SetupInput& in, const SetupParams& p, ScreenTri
   t.draw = p.draw;
   t.plane_count = static_cast<uint8_t>(p.varying_count + (p.constant ? 1 : 0));
   t.flags = 0;
+  const int centres = (bx1 - bx0) * (by1 - by0);
+  if (centres <= kProbedCentres && !covers_a_centre(t, area2, bx1 - bx0, centres)) return SetupResult::Empty;
 
   // Planes a(px, py) = c + dx * px + dy * py over local pixel coordinates (origin at the bounding
   // box's top-left pixel corner), solved in double from the snapped positions. The solve's
