@@ -23,8 +23,15 @@ struct TileGrid {
 // The tile rows r with r % count == index (all rows when count is 1).
 struct TileBand {
   int index = 0, count = 1;
+  int mask = 0;  // count - 1 when count is a power of two, else -1
 
-  bool has_row(int r) const { return r % count == index; }
+  TileBand() = default;
+  TileBand(int band_index, int band_count)
+      : index(band_index), count(band_count), mask((band_count & (band_count - 1)) == 0 ? band_count - 1 : -1) {}
+
+  // (Asked once or twice per triangle: for the usual power-of-two thread counts a mask, not a
+  // division, which costs tens of cycles.)
+  bool has_row(int r) const { return mask >= 0 ? (r & mask) == index : r % count == index; }
   // Whether the rows [r0, r1] include one of the band's.
   bool reaches(int r0, int r1) const {
     if (r1 - r0 + 1 >= count) return true;
