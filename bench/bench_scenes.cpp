@@ -2,7 +2,7 @@
 // and the console presenter on the real spot-console frames. Families (for --benchmark_filter):
 //   Scene/<scene>/<backend>/threads:<n>   whole frames, the model turning one degree per iteration
 //   Fillrate/<backend>/px:<area>          raster only, right triangles of that many pixels
-//   Stage/vertex/<model>, Stage/setup_bin/<model>, Stage/raster/<model>/<backend>
+//   Stage/vertex/<model>/<sse2|avx2>, Stage/setup_bin/<model>, Stage/raster/<model>/<backend>
 //   Present/spot-console/...              ConsolePresenter::encode on rendered frames
 // Models and textures are loaded once (a static SceneBuilder) outside every timed region.
 #include <benchmark/benchmark.h>
@@ -261,11 +261,14 @@ StageSetup& stage(const std::string& scene_name) {
   return *s;
 }
 
-void stage_vertex(benchmark::State& state, std::string scene_name) {
+// loops: the vertex loops of that backend (scalar: the SSE2 ones every backend has).
+void stage_vertex(benchmark::State& state, std::string scene_name, Backend loops) {
   StageSetup& s = stage(scene_name);
   const Mesh& mesh = s.model->mesh;
+  VertexStageParams params = s.vertex;
+  params.wide = backend_vertex_kernels(loops);
   for (auto _ : state) {
-    run_vertex_stage(mesh, s.vertex, 0, mesh.vertex_count(), s.vertices);
+    run_vertex_stage(mesh, params, 0, mesh.vertex_count(), s.vertices);
     benchmark::DoNotOptimize(s.vertices.screen.data());
   }
   state.counters["Mverts/s"] =
@@ -387,8 +390,12 @@ const bool registered = [] {
   }
   for (const char* scene : {"bunny-1080p", "sphere-1m"}) {
     const std::string model = scene == std::string("sphere-1m") ? "sphere" : "bunny";
-    benchmark::RegisterBenchmark(("Stage/vertex/" + model).c_str(), stage_vertex, std::string(scene))
+    benchmark::RegisterBenchmark(("Stage/vertex/" + model + "/sse2").c_str(), stage_vertex, std::string(scene), Backend::Scalar)
         ->Unit(benchmark::kMillisecond);
+    if (backend_supported(Backend::Avx2)) {
+      benchmark::RegisterBenchmark(("Stage/vertex/" + model + "/avx2").c_str(), stage_vertex, std::string(scene), Backend::Avx2)
+          ->Unit(benchmark::kMillisecond);
+    }
     benchmark::RegisterBenchmark(("Stage/setup_bin/" + model).c_str(), stage_setup_bin, std::string(scene))
         ->Unit(benchmark::kMillisecond);
     for (Backend b : backends) {

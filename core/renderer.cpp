@@ -119,6 +119,7 @@ bool sphere_outside(const std::array<glm::vec4, 6>& planes, const BoundingSphere
 struct Renderer::Impl {
   RendererConfig config;
   RasterTileFn raster = raster_tile_scalar;
+  VertexKernels vertex_kernels;
   WorkerPool pool{1};
 
   std::vector<InstanceWork> instances;
@@ -254,6 +255,7 @@ void Renderer::Impl::prepare(const Scene& scene, const RenderSettings& settings,
     w.vertex.perspective = perspective;
     w.vertex.lighting = &lighting;
     w.vertex.point_lights = point_lights;
+    w.vertex.wide = vertex_kernels;
     w.vertices.resize(model.mesh.vertex_count(), L);
 
     PrimitiveStageParams& pp = w.primitive;
@@ -493,6 +495,7 @@ void Renderer::set_backend(Backend b) {
   }
   impl_->config.backend = b;
   impl_->raster = backend_raster_fn(b);
+  impl_->vertex_kernels = backend_vertex_kernels(b);
 }
 
 void Renderer::set_threads(int threads) {

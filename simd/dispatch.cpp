@@ -57,6 +57,12 @@ RasterTileFn backend_raster_fn(Backend b) {
   return raster_tile_scalar;
 }
 
+VertexKernels backend_vertex_kernels(Backend b) {
+  // (No AVX-512 version of the vertex loops is written: the avx512 backend uses the AVX2 ones.)
+  if (b == Backend::Avx2 || b == Backend::Avx512) return {avx2::vertex_positions, avx2::vertex_normals};
+  return {};
+}
+
 std::string cpu_isa_summary() {
   __builtin_cpu_init();
   std::string s;

@@ -1,9 +1,16 @@
 #pragma once
-// Entry points of the per-ISA kernels (simd/raster_<isa>.cpp, each compiling kernel.inl).
+// Entry points of the per-ISA kernels (simd/raster_<isa>.cpp, each compiling kernel.inl, and the
+// vertex loops of simd/vertex_avx2.cpp).
 #include "pipeline/raster.h"
+#include "pipeline/vertex_stage.h"
 
 namespace tr {
 namespace sse41 { void raster_tile(const TileWork& work, RasterCounters& counters); }
-namespace avx2 { void raster_tile(const TileWork& work, RasterCounters& counters); }
+namespace avx2 {
+void raster_tile(const TileWork& work, RasterCounters& counters);
+// simd/vertex_avx2.cpp
+std::size_t vertex_positions(const Mesh& mesh, const VertexStageParams& p, std::size_t begin, std::size_t end, VertexBuffer& out);
+std::size_t vertex_normals(const Mesh& mesh, const VertexStageParams& p, std::size_t begin, std::size_t end, VertexBuffer& out);
+}  // namespace avx2
 namespace avx512 { void raster_tile(const TileWork& work, RasterCounters& counters); }
 }  // namespace tr

@@ -15,6 +15,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
 
+#include "backend.h"
 #include "pipeline/clip.h"
 #include "pipeline/edge_function.h"
 #include "pipeline/fixed_point.h"
@@ -41,7 +42,8 @@ std::vector<glm::vec3> hostile_positions(std::mt19937& rng, std::size_t n) {
   return p;
 }
 
-void expect_stage_matches_definition(const glm::mat4& mvp, bool perspective, int width, int height, std::uint32_t seed) {
+void expect_stage_matches_definition(const glm::mat4& mvp, bool perspective, int width, int height, std::uint32_t seed,
+                                     const VertexKernels& kernels) {
   std::mt19937 rng(seed);
   Mesh mesh;
   mesh.positions = hostile_positions(rng, 4099);  // not a multiple of the SIMD width
@@ -53,11 +55,14 @@ void expect_stage_matches_definition(const glm::mat4& mvp, bool perspective, int
   p.viewport = {width, height};
   p.guard = guard_band_for(width, height);
   p.perspective = perspective;
+  p.wide = kernels;
   VertexBuffer out;
   out.resize(mesh.vertex_count(), p.layout);
-  // Two ranges with odd bounds, as the renderer's vertex blocks would split a mesh.
+  // Ranges with odd bounds, as the renderer's vertex blocks would split a mesh; the middle one
+  // leaves each loop (8 wide, 4 wide, one by one) some vertices.
   run_vertex_stage(mesh, p, 0, 1027, out);
-  run_vertex_stage(mesh, p, 1027, mesh.vertex_count(), out);
+  run_vertex_stage(mesh, p, 1027, 1040, out);
+  run_vertex_stage(mesh, p, 1040, mesh.vertex_count(), out);
 
   int projected = 0, invalid = 0;
   for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
@@ -89,6 +94,22 @@ void expect_stage_matches_definition(const glm::mat4& mvp, bool perspective, int
   EXPECT_GT(invalid, 100) << "seed " << seed;
 }
 
+// The vertex loops every backend of this CPU uses (the SSE2 ones alone, and the AVX2 ones before
+// them), each of which must give the definition's bits.
+std::vector<std::pair<const char*, VertexKernels>> vertex_kernel_sets() {
+  std::vector<std::pair<const char*, VertexKernels>> sets{{"sse2", VertexKernels{}}};
+  if (backend_supported(Backend::Avx2)) sets.push_back({"avx2", backend_vertex_kernels(Backend::Avx2)});
+  else std::printf("[ SKIPPED  ] the AVX2 vertex loops: this CPU has no AVX2\n");
+  return sets;
+}
+
+void expect_stage_matches_definition(const glm::mat4& mvp, bool perspective, int width, int height, std::uint32_t seed) {
+  for (const auto& [name, kernels] : vertex_kernel_sets()) {
+    SCOPED_TRACE(name);
+    expect_stage_matches_definition(mvp, perspective, width, height, seed, kernels);
+  }
+}
+
 TEST(FrontEndVertexStage, PerspectiveMatchesPerVertexDefinition) {
   const glm::mat4 view = glm::lookAt(glm::vec3(0, 0, 2.5f), glm::vec3(0), glm::vec3(0, 1, 0));
   for (std::uint32_t seed = 1; seed <= 4; ++seed) {
@@ -106,26 +127,30 @@ TEST(FrontEndVertexStage, NormalsAndUVsMatchGlm) {
   mesh.normals = hostile_positions(rng, 1031);
   std::uniform_real_distribution<float> u(-2.0f, 2.0f);
   for (std::size_t i = 0; i < mesh.positions.size(); ++i) mesh.uvs.push_back({u(rng), u(rng)});
-  for (const bool with_uv : {true, false}) {
-    VertexStageParams p;
-    p.xf.mvp = glm::perspective(glm::radians(60.0f), 1.5f, 0.1f, 100.0f);
-    const glm::mat4 model = glm::rotate(glm::scale(glm::mat4(1.0f), glm::vec3(1.5f, 0.7f, 2.0f)), 0.7f, glm::vec3(0.3f, 1.0f, 0.2f));
-    p.xf.normal = glm::inverseTranspose(glm::mat3(model));
-    p.viewport = {320, 200};
-    p.guard = guard_band_for(320, 200);
-    if (with_uv) p.layout.uv = 0;
-    p.layout.normal = with_uv ? 2 : 0;
-    p.layout.count = with_uv ? 5 : 3;
-    VertexBuffer out;
-    out.resize(mesh.vertex_count(), p.layout);
-    run_vertex_stage(mesh, p, 3, mesh.vertex_count(), out);
-    for (std::size_t v = 3; v < mesh.vertex_count(); ++v) {
-      const float* got = out.varyings(v);
-      const glm::vec3 n = p.xf.normal * mesh.normals[v];
-      for (int c = 0; c < 3; ++c) ASSERT_EQ(std::memcmp(&got[p.layout.normal + c], &n[c], 4), 0) << "vertex " << v << " component " << c;
-      if (with_uv) {
-        ASSERT_EQ(std::memcmp(&got[0], &mesh.uvs[v].x, 4), 0) << "vertex " << v;
-        ASSERT_EQ(std::memcmp(&got[1], &mesh.uvs[v].y, 4), 0) << "vertex " << v;
+  for (const auto& [name, kernels] : vertex_kernel_sets()) {
+    SCOPED_TRACE(name);
+    for (const bool with_uv : {true, false}) {
+      VertexStageParams p;
+      p.wide = kernels;
+      p.xf.mvp = glm::perspective(glm::radians(60.0f), 1.5f, 0.1f, 100.0f);
+      const glm::mat4 model = glm::rotate(glm::scale(glm::mat4(1.0f), glm::vec3(1.5f, 0.7f, 2.0f)), 0.7f, glm::vec3(0.3f, 1.0f, 0.2f));
+      p.xf.normal = glm::inverseTranspose(glm::mat3(model));
+      p.viewport = {320, 200};
+      p.guard = guard_band_for(320, 200);
+      if (with_uv) p.layout.uv = 0;
+      p.layout.normal = with_uv ? 2 : 0;
+      p.layout.count = with_uv ? 5 : 3;
+      VertexBuffer out;
+      out.resize(mesh.vertex_count(), p.layout);
+      run_vertex_stage(mesh, p, 3, mesh.vertex_count(), out);
+      for (std::size_t v = 3; v < mesh.vertex_count(); ++v) {
+        const float* got = out.varyings(v);
+        const glm::vec3 n = p.xf.normal * mesh.normals[v];
+        for (int c = 0; c < 3; ++c) ASSERT_EQ(std::memcmp(&got[p.layout.normal + c], &n[c], 4), 0) << "vertex " << v << " component " << c;
+        if (with_uv) {
+          ASSERT_EQ(std::memcmp(&got[0], &mesh.uvs[v].x, 4), 0) << "vertex " << v;
+          ASSERT_EQ(std::memcmp(&got[1], &mesh.uvs[v].y, 4), 0) << "vertex " << v;
+        }
       }
     }
   }
@@ -136,7 +161,6 @@ TEST(FrontEndVertexStage, OrthographicMatchesPerVertexDefinition) {
   const glm::mat4 proj = glm::ortho(-2.0f, 2.0f, -1.2f, 1.2f, 0.1f, 100.0f);
   for (std::uint32_t seed = 10; seed <= 13; ++seed) expect_stage_matches_definition(proj * view, false, 640, 360, seed);
 }
-
 
 // The rounding of first_centre_at_or_after() (add and shift) against its definition,
 // ceil((v - 1/2) / 1) in fixed point, on both sides of zero.

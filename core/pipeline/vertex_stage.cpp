@@ -136,7 +136,8 @@ void run_vertex_stage(const Mesh& mesh, const VertexStageParams& p, std::size_t 
   // glm::mat4 * vec4 so the loop stays tight; the arithmetic is GLM's, term for term
   // ((m0 x + m1 y) + (m2 z + m3 w), with w = 1), so the results are the same bits.
   // Four at a time, then the last few one by one.
-  const std::size_t scalar_from = positions_sse2(mesh, p, begin, end, out);
+  const std::size_t sse2_from = p.wide.positions ? p.wide.positions(mesh, p, begin, end, out) : begin;
+  const std::size_t scalar_from = positions_sse2(mesh, p, sse2_from, end, out);
   const glm::mat4& m = p.xf.mvp;
   const glm::vec3* pos = mesh.positions.data();
   for (std::size_t v = scalar_from; v < end; ++v) {
@@ -168,7 +169,11 @@ void run_vertex_stage(const Mesh& mesh, const VertexStageParams& p, std::size_t 
   const bool need_world = L.world_positions || L.world >= 0 || (L.light >= 0 && p.point_lights);
   if (!need_world && L.normal < 0 && L.light < 0) return;
   // Phong without point lights (the canonical scenes) needs only the normals: four at a time.
-  const std::size_t per_vertex_from = !need_world && L.light < 0 ? normals_sse2(mesh, p, begin, end, out) : begin;
+  std::size_t per_vertex_from = begin;
+  if (!need_world && L.light < 0) {
+    const std::size_t normals_from = p.wide.normals ? p.wide.normals(mesh, p, begin, end, out) : begin;
+    per_vertex_from = normals_sse2(mesh, p, normals_from, end, out);
+  }
   for (std::size_t v = per_vertex_from; v < end; ++v) {
     glm::vec3 world(0.0f), normal(0.0f);
     if (need_world) world = glm::vec3(p.xf.model * glm::vec4(mesh.positions[v], 1.0f));

@@ -1,6 +1,7 @@
 #pragma once
 // The vertex stage: each vertex of an instance transformed once per frame to clip space, with its
 // outcode, its snapped screen position (when no clipping can move it) and its varyings.
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -41,6 +42,17 @@ struct VertexBuffer {
   const float* varyings(std::size_t v) const { return var.data() + v * var_count; }
 };
 
+struct VertexStageParams;
+
+// Wider versions of the stage's SSE2 loops for CPUs that have them (simd/vertex_avx2.cpp), chosen
+// with the raster backend (backend_vertex_kernels). Each does the first vertices of [begin, end)
+// with the same bits as the SSE2 loop and returns the first it left; null: the SSE2 loops only.
+using VertexLoopFn = std::size_t (*)(const Mesh& mesh, const VertexStageParams& p, std::size_t begin, std::size_t end, VertexBuffer& out);
+struct VertexKernels {
+  VertexLoopFn positions = nullptr;  // outcodes and screen positions
+  VertexLoopFn normals = nullptr;    // normals through the normal matrix (Phong without point lights)
+};
+
 struct VertexStageParams {
   InstanceTransform xf;
   VaryingLayout layout;
@@ -49,6 +61,7 @@ struct VertexStageParams {
   bool perspective = true;
   const DrawState* lighting = nullptr;  // Gouraud: lights for the per-vertex factor
   bool point_lights = false;
+  VertexKernels wide;
 };
 
 inline glm::vec4 clip_position(const glm::mat4& mvp, const glm::vec3& p) { return mvp * glm::vec4(p, 1.0f); }
