@@ -15,7 +15,8 @@ struct FrameStats {
   uint64_t clipped = 0;             // crossed the near/far plane or the guard band and were clipped
   uint64_t dropped_invalid = 0;     // NaN or infinite coordinates
   uint64_t dropped_degenerate = 0;  // zero area after snapping
-  uint64_t dropped_empty = 0;       // cover no pixel centre (or lie outside the frame)
+  uint64_t dropped_empty = 0;       // box without a pixel centre (or outside the frame), or a box of
+                                    // at most 4 centres none of which is covered (setup.cpp)
   uint64_t drawn = 0;               // reached the raster stage
   uint64_t screen_triangles = 0;    // ScreenTriangles set up (clipping may make several of one)
   uint64_t bin_entries = 0;         // tile references written

@@ -125,7 +125,7 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
         if (!em.counted && (row0 >= row1 || !p.band.reaches(tr0, std::min(tr1, p.grid->tiles_y - 1)))) continue;
       }
       light_face();
-      const SetupInput in{{s0, s1, s2}, {vb.varyings(i0), vb.varyings(i1), vb.varyings(i2)}};
+      const SetupInput in{{s0, s1, s2}, {vb.varyings(i0), vb.varyings(i1), vb.varyings(i2)}, area2};
       const bool drawn = em.emit(in, sp, result);
       if (!em.counted) continue;
       if (drawn) {

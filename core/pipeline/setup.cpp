@@ -94,10 +94,14 @@ static_assert(sizeof(Plane) == 12, "planes are three packed floats");
 
 SetupResult setup_triangle(const SetupInput& in, const SetupParams& p, ScreenTriangle* out) {
   // Facing first: most rejected triangles leave here (the signed area does not depend on which
-  // vertex comes first, so it is taken before the rotation below).
-  const int32_t in_x[3] = {in.v[0].x, in.v[1].x, in.v[2].x}, in_y[3] = {in.v[0].y, in.v[1].y, in.v[2].y};
-  const int64_t area2 = signed_area2(in_x, in_y);
-  if (area2 == 0) return SetupResult::Degenerate;
+  // vertex comes first, so it is taken before the rotation below). The primitive stage has taken it
+  // already for the triangles it did not clip.
+  int64_t area2 = in.area2;
+  if (area2 == 0) {
+    const int32_t in_x[3] = {in.v[0].x, in.v[1].x, in.v[2].x}, in_y[3] = {in.v[0].y, in.v[1].y, in.v[2].y};
+    area2 = signed_area2(in_x, in_y);
+    if (area2 == 0) return SetupResult::Degenerate;
+  }
   const bool front = area2 < 0;
   if ((p.cull == CullMode::Back && !front) || (p.cull == CullMode::Front && front)) return SetupResult::Backface;
   // Canonical rotation: start at the minimum (y, x). Rotation keeps the winding. The vertices are

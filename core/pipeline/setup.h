@@ -57,6 +57,8 @@ inline int64_t signed_area2(const int32_t x[3], const int32_t y[3]) {
 struct SetupInput {
   ProjectedVertex v[3];
   const float* var[3];  // varying_count floats per vertex (attribute values, not yet divided by w)
+  // signed_area2 of v when the caller has taken it (and culled by it); 0: setup takes it.
+  int64_t area2 = 0;
 };
 
 struct SetupParams {
