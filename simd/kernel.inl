@@ -18,17 +18,22 @@ constexpr float kInv255 = 1.0f / 255.0f;
 // How many bin entries ahead the tile loop prefetches triangles (a few hundred cycles of work each).
 constexpr uint32_t kPrefetchAhead = 16;
 
-// Triangles whose other vertices lie within 8 pixels (2^11 fixed-point units) of v0 in x and below
-// it in y take the block path, with 32-bit edge functions. Then |a| = |dy| <= 2^11 and
-// |b| = |dx| <= 2^12, and every pixel centre evaluated (the box, widened to whole blocks or moved
-// back inside the tile: at most 4 pixels either way) is within 2^12 + 2^10 + 2^8 of a vertex, so
-// each product stays below 2^25 and every edge value below 2^26.
-// Larger triangles take the span path: the block path visits every block of the box, and a right
-// triangle leaves half of them empty. On the Fillrate sweep, lowering this limit from 64 to 8 pixels
-// took 500-pixel triangles from 6.21 to 3.65 ms per frame (AVX2; SSE4.1 13.8 -> 5.96, AVX-512
-// 4.52 -> 3.16) and 100-pixel ones from 9.64 to 7.95, with the canonical scenes unchanged; at 4
-// pixels bunny-1080p's raster took 2.97 -> 4.39 ms.
-constexpr int32_t kSmallExtent = 8 * kSubpixelOne;
+// Triangles whose other vertices lie within 64 pixels (2^14 fixed-point units) of v0 in x and below
+// it in y take the block path, with 32-bit edge functions. Then |a| = |dy| <= 2^14 and
+// |b| = |dx| <= 2^15, and every pixel centre evaluated (the bbox, widened by at most 15 pixels to
+// whole lane groups) is within 2^15 + 2^12 + 2^8 of a vertex in x and 2^14 + 2^8 in y: each product
+// stays below 2^29.3 and every edge value (and every partial sum formed on the way to it) below
+// 2^30.2 in magnitude.
+constexpr int32_t kSmallExtent = 64 * kSubpixelOne;
+
+// Where a pixel costs almost nothing (unlit, untextured), visiting every block of the box (a right
+// triangle leaves half of them empty) costs more than the span walk from much smaller sizes on:
+// there the block path ends at 8 pixels. Measured on the Fillrate sweep (unlit), 64 -> 8 pixels:
+// 500-pixel triangles 6.21 -> 3.65 ms per frame (AVX2; SSE4.1 13.8 -> 5.96, AVX-512 4.52 -> 3.16).
+// Shaded and textured triangles keep 64: their blocks fill lanes better than spans do, and the
+// 8-pixel limit took spot-1080p (Phong, textured) from 1.39 to 1.91 ms on one thread.
+template <ShadingMode Mode, TexFilter Tex>
+constexpr int32_t kSmallExtentFor = Mode == ShadingMode::Unlit && Tex == TexFilter::None ? 8 * kSubpixelOne : kSmallExtent;
 
 static inline int imin(int a, int b) { return a < b ? a : b; }
 static inline int imax(int a, int b) { return a > b ? a : b; }
@@ -206,14 +211,14 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
   vf zrow;
   uint64_t covered = 0, shaded = 0;
 
-  const bool small = !full_tile && t.x[0] - kSmallExtent <= t.x[1] && t.x[1] <= t.x[0] + kSmallExtent &&
-                     t.x[0] - kSmallExtent <= t.x[2] && t.x[2] <= t.x[0] + kSmallExtent && t.y[1] - t.y[0] <= kSmallExtent &&
-                     t.y[2] - t.y[0] <= kSmallExtent;
+  constexpr int32_t ext = kSmallExtentFor<Mode, Tex>;
+  const bool small = !full_tile && t.x[0] - ext <= t.x[1] && t.x[1] <= t.x[0] + ext && t.x[0] - ext <= t.x[2] &&
+                     t.x[2] <= t.x[0] + ext && t.y[1] - t.y[0] <= ext && t.y[2] - t.y[0] <= ext;
   if (small) {
     // Small triangles: blocks of kBlockW x kBlockH pixels (4 x 4 with 16 lanes), so a triangle of a
     // few pixels fills lanes instead of leaving most of a 16-pixel row group empty. Coverage per
     // lane from the exact edge functions (top-left rule folded in) in 32-bit integers: relative to
-    // the centre of pixel (bx0, by0) every term stays below 2^26, see kSmallExtent. The same pixel
+    // the centre of pixel (bx0, by0) every term stays below 2^30, see kSmallExtent. The same pixel
     // set as the scanline walk (tests compare them), without its divisions.
     const SmallEdges e = small_edges(t);
     const int32_t *c0 = e.c0, *step_x = e.step_x, *step_y = e.step_y;
