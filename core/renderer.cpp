@@ -11,9 +11,7 @@
 #include "renderer.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <memory>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -64,18 +62,11 @@ struct Chunk {
   std::size_t begin, end;
 };
 
-// One band of a banded frame: its own vertex results (per instance), bins and statistics, and the
-// hand-out of its tiles. A band's own worker draws them heaviest first; a worker done with its own
-// band helps with the tiles left in any band whose list is published (`ready`). A tile's bytes do
-// not depend on which worker draws it, and the two workers' speeds differ from frame to frame (the
-// cow's rows are not split evenly, and on this VM one core is often slower than the other).
+// One band of a banded frame: its own vertex results (per instance), bins and statistics.
 struct Band {
   std::vector<VertexBuffer> vertices;
   ChunkBins bins;
   FrameStats stats;
-  std::vector<uint32_t> tiles;  // the band's tiles that need drawing, heaviest first
-  alignas(64) std::atomic<uint32_t> next{0};  // the next entry of `tiles` to hand out
-  std::atomic<bool> ready{false};             // `tiles` and `bins` are complete
 };
 
 void fill_lighting(const Lights& lights, DrawState& ds) {
@@ -132,7 +123,7 @@ struct Renderer::Impl {
   std::vector<uint32_t> tile_order, tile_weight;
   std::vector<RasterCounters> tile_counters;
   std::vector<std::vector<BinRange>> thread_ranges;  // per pool slot: the tile being rastered's bins
-  std::vector<std::unique_ptr<Band>> bands;  // (atomics: not movable)
+  std::vector<Band> bands;
 
   int thread_count() const {
     const int hw = std::max(1u, std::thread::hardware_concurrency());
@@ -295,7 +286,7 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
                       settings.primitives == PrimitiveMode::Triangles && grid.tiles_y >= threads;
   if (banded) {
     render_banded(scene, grid, fb, threads, total_tris);
-    for (std::size_t b = 0; b < static_cast<std::size_t>(threads); ++b) stats.add_geometry(bands[b]->stats);
+    for (std::size_t b = 0; b < static_cast<std::size_t>(threads); ++b) stats.add_geometry(bands[b].stats);
   } else {
     render_shared(scene, grid, fb, parallel, total_tris, stats);
   }
@@ -416,26 +407,14 @@ void Renderer::Impl::render_shared(const Scene& scene, const TileGrid& grid, Fra
 
 void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Framebuffer& fb, int band_count,
                                    std::size_t total_tris) {
-  while (bands.size() < static_cast<std::size_t>(band_count)) bands.push_back(std::make_unique<Band>());
-  for (int b = 0; b < band_count; ++b) {
-    bands[b]->next.store(0, std::memory_order_relaxed);
-    bands[b]->ready.store(false, std::memory_order_relaxed);
-  }
+  if (bands.size() < static_cast<std::size_t>(band_count)) bands.resize(static_cast<std::size_t>(band_count));
   const int tiles = grid.count();
   tile_counters.assign(tiles, RasterCounters{});
   const RasterTarget target{fb.renderer_color(), fb.renderer_depth(), fb.renderer_overdraw(), fb.stride()};
   std::vector<uint8_t>& clean = fb.clean_tiles(grid.tile_size, tiles, scene.clear_color);
-  auto draw_tile = [&](const Band& band, int t) {
-    const BinRange range = band.bins.range(t);
-    const TileWork work{target, grid.rect(t), draws.data(), &range, range.count ? 1 : 0, scene.clear_color, true};
-    RasterCounters counters;
-    raster(work, counters);
-    tile_counters[t] = counters;
-    clean[t] = range.count == 0;
-  };
   pool.run([&] {
     pool.for_each(static_cast<std::size_t>(band_count), [&](std::size_t b, int) {
-      Band& band = *bands[b];
+      Band& band = bands[b];
       band.vertices.resize(instances.size());
       band.bins.reset(tiles, total_tris / static_cast<std::size_t>(band_count) + 1);
       band.stats = FrameStats{};
@@ -453,24 +432,17 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
         run_primitive_stage(pp, 0, mesh.triangle_count(), out);
       }
       band.bins.finalize(tiles);
-      band.tiles.clear();
       for (int ty = static_cast<int>(b); ty < grid.tiles_y; ty += band_count) {
         for (int tx = 0; tx < grid.tiles_x; ++tx) {
           const int t = ty * grid.tiles_x + tx;
-          if (band.bins.count(t) != 0 || !clean[t]) band.tiles.push_back(static_cast<uint32_t>(t));  // else: already the clear state
+          const BinRange range = band.bins.range(t);
+          if (range.count == 0 && clean[t]) continue;  // already exactly the clear state
+          const TileWork work{target, grid.rect(t), draws.data(), &range, range.count ? 1 : 0, scene.clear_color, true};
+          RasterCounters counters;
+          raster(work, counters);
+          tile_counters[t] = counters;
+          clean[t] = range.count == 0;
         }
-      }
-      std::sort(band.tiles.begin(), band.tiles.end(), [&](uint32_t x, uint32_t y) {
-        const uint32_t wx = band.bins.count(static_cast<int>(x)), wy = band.bins.count(static_cast<int>(y));
-        return wx != wy ? wx > wy : x < y;
-      });
-      band.ready.store(true, std::memory_order_release);
-      // This band's tiles, then what is left of the others that are ready. (No worker waits for
-      // another: a band not yet ready is drawn by the worker that runs it.)
-      for (int k = 0; k < band_count; ++k) {
-        Band& from = *bands[(static_cast<int>(b) + k) % band_count];
-        if (!from.ready.load(std::memory_order_acquire)) continue;
-        for (uint32_t i; (i = from.next.fetch_add(1, std::memory_order_relaxed)) < from.tiles.size();) draw_tile(from, static_cast<int>(from.tiles[i]));
       }
     });
   });
