@@ -12,8 +12,8 @@ namespace tr {
 namespace {
 
 // Boxes of up to this many pixel centres are tested for a covered one before the planes are solved.
-// A triangle this small often covers no centre at all (a sliver passing between them): 39% of the
-// sphere-1m triangles with such a box, 38% of spot-console's (a fifth and a ninth of all their
+// A triangle this small often covers no centre at all (a sliver passing between them): 38% of the
+// sphere-1m and of the spot-console triangles with such a box (a seventh and a quarter of all their
 // triangles that reach setup). Caught here, such a triangle costs no planes, arena, bin entry or
 // raster work. Larger boxes rarely come out empty, and testing them costs more than it saves.
 constexpr int kProbedCentres = 4;
