@@ -5,6 +5,7 @@
 
 #include <emmintrin.h>
 
+#include "pipeline/edge_function.h"
 #include "pipeline/fixed_point.h"
 
 namespace tr {
@@ -19,28 +20,12 @@ namespace {
 constexpr int kProbedCentres = 4;
 
 // Whether the snapped triangle covers one of the (at most kProbedCentres) pixel centres of its box
-// of `w` columns, by the coverage definition itself (make_edge_functions' edge functions with the
-// top-left rule), so exactly the triangles that would draw nothing go. (64-bit: the box may be the
-// clamped corner of a triangle reaching far outside the frame.)
-bool covers_a_centre(const ScreenTriangle& t, int64_t area2, int w, int centres) {
-  const int64_t s = area2 > 0 ? 1 : -1;
-  const int64_t cx = pixel_centre_fixed(t.bx0), cy = pixel_centre_fixed(t.by0);
-  int64_t e0[3], step_x[3], step_y[3];
-  for (int i = 0; i < 3; ++i) {
-    const int j = i == 2 ? 0 : i + 1;
-    const int64_t dx = int64_t(t.x[j]) - t.x[i], dy = int64_t(t.y[j]) - t.y[i];
-    const int64_t a = -s * dy, b = s * dx;  // as make_edge_functions
-    const bool top_left = dy != 0 ? a > 0 : b > 0;
-    e0[i] = a * (cx - t.x[i]) + b * (cy - t.y[i]) - (top_left ? 0 : 1);
-    step_x[i] = a * kSubpixelOne;
-    step_y[i] = b * kSubpixelOne;
-  }
-  for (int k = 0; k < centres; ++k) {
-    const int64_t x = k % w, y = k / w;
-    const int64_t v0 = e0[0] + step_x[0] * x + step_y[0] * y, v1 = e0[1] + step_x[1] * x + step_y[1] * y,
-                  v2 = e0[2] + step_x[2] * x + step_y[2] * y;
-    if ((v0 | v1 | v2) >= 0) return true;  // all three non-negative
-  }
+// of `w` columns, by the coverage definition itself, so exactly the triangles that would draw
+// nothing go.
+bool covers_a_centre(const ScreenTriangle& t, int w, int centres) {
+  const EdgeFunctions e = make_edge_functions(t.x, t.y);
+  for (int k = 0; k < centres; ++k)
+    if (e.covers_pixel(t.bx0 + k % w, t.by0 + k / w)) return true;
   return false;
 }
 
@@ -138,7 +123,7 @@ SetupResult setup_triangle(const SetupInput& in, const SetupParams& p, ScreenTri
   t.plane_count = static_cast<uint8_t>(p.varying_count + (p.constant ? 1 : 0));
   t.flags = 0;
   const int centres = (bx1 - bx0) * (by1 - by0);
-  if (centres <= kProbedCentres && !covers_a_centre(t, area2, bx1 - bx0, centres)) return SetupResult::Empty;
+  if (centres <= kProbedCentres && !covers_a_centre(t, bx1 - bx0, centres)) return SetupResult::Empty;
 
   // Planes a(px, py) = c + dx * px + dy * py over local pixel coordinates (origin at the bounding
   // box's top-left pixel corner), solved in double from the snapped positions. The solve's
