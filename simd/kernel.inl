@@ -38,34 +38,6 @@ constexpr int32_t kSmallExtentFor = Mode == ShadingMode::Unlit && Tex == TexFilt
 static inline int imin(int a, int b) { return a < b ? a : b; }
 static inline int imax(int a, int b) { return a > b ? a : b; }
 
-// The edge functions of a small triangle (see kSmallExtent) at the centre of pixel (bx0, by0), and
-// their steps per pixel in x and y. make_edge_functions' a * X + b * Y + c, rewritten relative to
-// each edge's start vertex as a * (X - x_i) + b * (Y - y_i) - bias: the same values (c is
-// -(a * x_i + b * y_i) - bias), without its general 64-bit form; the bounds at kSmallExtent keep
-// every value in 32 bits.
-struct SmallEdges {
-  int32_t c0[3], step_x[3], step_y[3];
-};
-
-// (Inlined and without branches: it runs once per triangle and tile, and its top-left and winding
-// tests would mispredict.)
-__attribute__((always_inline)) static inline SmallEdges small_edges(const ScreenTriangle& t) {
-  const int64_t area2 = (int64_t(t.x[1]) - t.x[0]) * (int64_t(t.y[2]) - t.y[0]) - (int64_t(t.x[2]) - t.x[0]) * (int64_t(t.y[1]) - t.y[0]);
-  const int32_t s = area2 > 0 ? 1 : -1;  // the sign that makes the interior positive
-  const int32_t ox = static_cast<int32_t>(pixel_centre_fixed(t.bx0)), oy = static_cast<int32_t>(pixel_centre_fixed(t.by0));
-  SmallEdges e;
-  for (int i = 0; i < 3; ++i) {
-    const int j = i == 2 ? 0 : i + 1;
-    const int32_t dx = t.x[j] - t.x[i], dy = t.y[j] - t.y[i];
-    const int32_t a = -s * dy, b = s * dx;
-    const int32_t bias = (dy != 0 ? a > 0 : b > 0) ? 0 : 1;  // top-left rule
-    e.c0[i] = a * (ox - t.x[i]) + b * (oy - t.y[i]) - bias;
-    e.step_x[i] = a * kSubpixelOne;
-    e.step_y[i] = b * kSubpixelOne;
-  }
-  return e;
-}
-
 static inline vf clamp01(vf x) { return vf_min(vf_max(x, vf_set1(0.0f)), vf_set1(1.0f)); }
 
 // cvtt(clamp01(base * k) * 255 + 0.5), as channel_byte().
@@ -220,11 +192,17 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
     // lane from the exact edge functions (top-left rule folded in) in 32-bit integers: relative to
     // the centre of pixel (bx0, by0) every term stays below 2^30, see kSmallExtent. The same pixel
     // set as the scanline walk (tests compare them), without its divisions.
-    const SmallEdges e = small_edges(t);
-    const int32_t *c0 = e.c0, *step_x = e.step_x, *step_y = e.step_y;
+    const EdgeFunctions e = make_edge_functions(t.x, t.y);
+    const int64_t ox = pixel_centre_fixed(t.bx0), oy = pixel_centre_fixed(t.by0);
+    int32_t c0[3], step_x[3], step_y[3];
     vi lane_e[3];
     const vi ldx = block_lane_dx(), ldy = block_lane_dy();
-    for (int i = 0; i < 3; ++i) lane_e[i] = vi_add(vi_mullo(ldx, vi_set1(step_x[i])), vi_mullo(ldy, vi_set1(step_y[i])));
+    for (int i = 0; i < 3; ++i) {
+      c0[i] = static_cast<int32_t>(e.a[i] * ox + e.b[i] * oy + e.c[i]);  // (not e.eval: see the top)
+      step_x[i] = static_cast<int32_t>(e.a[i] * kSubpixelOne);
+      step_y[i] = static_cast<int32_t>(e.b[i] * kSubpixelOne);
+      lane_e[i] = vi_add(vi_mullo(ldx, vi_set1(step_x[i])), vi_mullo(ldy, vi_set1(step_y[i])));
+    }
     const vi vx_lo = vi_set1(x_lo), vx_hi = vi_set1(x_hi), vy_lo = vi_set1(y_begin), vy_hi = vi_set1(y_end);
     const std::ptrdiff_t stride = rt.stride;
     // Blocks sit on the multiples of the block size, except along a side where the triangle's
