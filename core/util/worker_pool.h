@@ -11,11 +11,14 @@
 // stages is reported as such. Both run the same bodies over the same items.
 #include <atomic>
 #include <cstddef>
+#include <memory>
 #include <thread>
 #include <vector>
 
 #ifndef TILERAST_STD_THREADS
 #include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/global_control.h>
+#include <oneapi/tbb/info.h>
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/partitioner.h>
 #include <oneapi/tbb/task_arena.h>
@@ -31,6 +34,16 @@ class WorkerPool {
     threads_ = threads < 1 ? 1 : threads;
 #ifndef TILERAST_STD_THREADS
     arena_.terminate();
+    // oneTBB lets all arenas together have one thread per core unless told otherwise: a pool of
+    // more threads than cores (asked for with --threads, or by the tests of thread counts) raises
+    // that limit while it lives, or its extra slots would stay empty (and oneTBB would print a
+    // warning). (When several controls are alive the smallest limit holds, so only pools larger than
+    // the machine set one.)
+    more_threads_than_cores_.reset();
+    if (threads_ > tbb::info::default_concurrency()) {
+      more_threads_than_cores_ = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                                        static_cast<std::size_t>(threads_));
+    }
     arena_.initialize(threads_);
 #endif
   }
@@ -72,6 +85,7 @@ class WorkerPool {
  private:
   int threads_ = 1;
 #ifndef TILERAST_STD_THREADS
+  std::unique_ptr<tbb::global_control> more_threads_than_cores_;  // (declared first: outlives arena_)
   tbb::task_arena arena_;
 #endif
 };
