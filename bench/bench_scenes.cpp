@@ -27,6 +27,7 @@
 #include "pipeline/primitive_stage.h"
 #include "pipeline/setup.h"
 #include "pipeline/tile_bins.h"
+#include "pipeline/tile_scratch.h"
 #include "pipeline/vertex_stage.h"
 #include "present/console_presenter.h"
 #include "renderer.h"
@@ -82,6 +83,7 @@ void scene_frames(benchmark::State& state, const SceneSpec* spec, Backend backen
 // only the backend's tile function over every tile.
 
 struct PreparedFrame {
+  TileScratch scratch;
   TileGrid grid;
   ChunkBins bins;
   std::vector<DrawState> draws;
@@ -92,7 +94,8 @@ struct PreparedFrame {
     const RasterTarget target{fb.color_row(0), fb.depth_row(0), nullptr, fb.stride()};
     for (int t = 0; t < grid.count(); ++t) {
       const BinRange range = bins.range(t);
-      const TileWork work{target, grid.rect(t), draws.data(), &range, range.count ? 1 : 0, pack_rgba(25, 25, 25), true};
+      TileWork work{target, grid.rect(t), draws.data(), &range, range.count ? 1 : 0, pack_rgba(25, 25, 25), true};
+      work.scratch = scratch.get();  // as the renderer gives every thread
       fn(work, counters);
     }
   }

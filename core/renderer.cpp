@@ -23,6 +23,7 @@
 #include "pipeline/lines.h"
 #include "pipeline/primitive_stage.h"
 #include "pipeline/tile_bins.h"
+#include "pipeline/tile_scratch.h"
 #include "pipeline/vertex_stage.h"
 #include "util/worker_pool.h"
 
@@ -123,6 +124,7 @@ struct Renderer::Impl {
   std::vector<uint32_t> tile_order, tile_weight;
   std::vector<RasterCounters> tile_counters;
   std::vector<std::vector<BinRange>> thread_ranges;  // per pool slot: the tile being rastered's bins
+  std::vector<TileScratch> tile_scratch;              // per pool slot: deferred shading's buffer
   std::vector<Band> bands;
 
   int thread_count() const {
@@ -131,6 +133,13 @@ struct Renderer::Impl {
   }
 
   void reset_pool() { pool.resize(thread_count()); }
+
+  // One TileScratch per pool slot, every one allocated before the tile pass (which slots a frame
+  // uses is up to the scheduler, and a steady-state frame must not allocate).
+  void ensure_tile_scratch() {
+    if (tile_scratch.size() < static_cast<std::size_t>(thread_count())) tile_scratch.resize(static_cast<std::size_t>(thread_count()));
+    for (TileScratch& s : tile_scratch) s.get();
+  }
 
   template <class F>
   void run(bool parallel, F&& f) {
@@ -329,6 +338,7 @@ void Renderer::Impl::render_shared(const Scene& scene, const TileGrid& grid, Fra
   // Reserved up front (one slot per pool thread) so the tile pass never allocates.
   thread_ranges.resize(static_cast<std::size_t>(threads));
   for (std::vector<BinRange>& r : thread_ranges) r.reserve(chunks.size());
+  ensure_tile_scratch();
 
   const int tiles = grid.count();
   run(parallel, [&] {
@@ -389,6 +399,7 @@ void Renderer::Impl::render_shared(const Scene& scene, const TileGrid& grid, Fra
         if (r.count) ranges.push_back(r);
       }
       TileWork work{target, grid.rect(t), draws.data(), ranges.data(), static_cast<int>(ranges.size()), scene.clear_color, true};
+      work.scratch = tile_scratch[static_cast<std::size_t>(slot)].get();
       // Counted into a local and stored once: neighbouring tiles' counters share cache lines, and
       // two workers bumping them per triangle made the lines bounce between the cores.
       RasterCounters counters;
@@ -412,8 +423,9 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
   tile_counters.assign(tiles, RasterCounters{});
   const RasterTarget target{fb.renderer_color(), fb.renderer_depth(), fb.renderer_overdraw(), fb.stride()};
   std::vector<uint8_t>& clean = fb.clean_tiles(grid.tile_size, tiles, scene.clear_color);
+  ensure_tile_scratch();
   pool.run([&] {
-    pool.for_each(static_cast<std::size_t>(band_count), [&](std::size_t b, int) {
+    pool.for_each(static_cast<std::size_t>(band_count), [&](std::size_t b, int slot) {
       Band& band = bands[b];
       band.vertices.resize(instances.size());
       band.bins.reset(tiles, total_tris / static_cast<std::size_t>(band_count) + 1);
@@ -437,7 +449,8 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
           const int t = ty * grid.tiles_x + tx;
           const BinRange range = band.bins.range(t);
           if (range.count == 0 && clean[t]) continue;  // already exactly the clear state
-          const TileWork work{target, grid.rect(t), draws.data(), &range, range.count ? 1 : 0, scene.clear_color, true};
+          TileWork work{target, grid.rect(t), draws.data(), &range, range.count ? 1 : 0, scene.clear_color, true};
+          work.scratch = tile_scratch[static_cast<std::size_t>(slot)].get();
           RasterCounters counters;
           raster(work, counters);
           tile_counters[t] = counters;

@@ -120,33 +120,28 @@ static inline void light_factor(const DrawState& ds, const vf n[3], const vf p[3
 
 template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 struct Fragments {
-  // Colours of kLanes fragments; rows[i] holds plane i's row term (c + dy * fy) for each lane.
-  static inline vi shade(const DrawState& ds, const Plane* pl, const vf* rows, vf fx, vf z, vm active) {
+  // What shading reads of a fragment besides its draw, in this order: u and v (textured), then the
+  // lighting factor (Flat, Gouraud) or the normal and, with point lights, the world position
+  // (Phong). A deferred tile keeps these per pixel until it shades (see raster_tile).
+  static constexpr int kTex = Tex != TexFilter::None ? 2 : 0;
+  static constexpr int kLit = Mode == ShadingMode::Flat || Mode == ShadingMode::Gouraud ? 3
+                              : Mode == ShadingMode::Phong                               ? (PointLights ? 6 : 3)
+                                                                                         : 0;
+  static constexpr int kStored = kTex + kLit;
+  static_assert(kStored <= kDeferredValues);
+
+  // The values of kLanes fragments; rows[i] holds plane i's row term (c + dy * fy) for each lane.
+  static inline void interpolate(const DrawState& ds, const Plane* pl, const vf* rows, vf fx, vf z, vf* out) {
     const vf recip = Perspective ? vf_div(vf_set1(1.0f), z) : vf_set1(1.0f);
     auto attr = [&](int i) {
       const vf a = vf_add(rows[i], vf_mul(vf_set1(pl[i].dx), fx));
       return Perspective ? vf_mul(a, recip) : a;
     };
-    const vi opaque = vi_set1(static_cast<int32_t>(0xff000000u));
-    vf base[3];
-    if constexpr (Tex == TexFilter::Nearest) {
-      const vi texel = sample_nearest(ds, attr(ds.uv_plane), attr(ds.uv_plane + 1), active);
-      if constexpr (Mode == ShadingMode::Unlit) return vi_or(texel, opaque);
-      base[0] = channel_of(texel, 0);
-      base[1] = channel_of(texel, 8);
-      base[2] = channel_of(texel, 16);
-    } else if constexpr (Tex == TexFilter::Bilinear) {
-      sample_bilinear(ds, attr(ds.uv_plane), attr(ds.uv_plane + 1), active, base);
-      if constexpr (Mode == ShadingMode::Unlit) {
-        const vf one = vf_set1(1.0f);
-        return vi_or(vi_or(channel_byte(base[0], one), vi_sll<8>(channel_byte(base[1], one))),
-                     vi_or(vi_sll<16>(channel_byte(base[2], one)), opaque));
-      }
-    } else {
-      if constexpr (Mode == ShadingMode::Unlit) return vi_set1(static_cast<int32_t>(ds.base_packed));
-      for (int c = 0; c < 3; ++c) base[c] = vf_set1(ds.base[c]);
+    if constexpr (kTex > 0) {
+      out[0] = attr(ds.uv_plane);
+      out[1] = attr(ds.uv_plane + 1);
     }
-    vf k[3];
+    vf* k = out + kTex;
     if constexpr (Mode == ShadingMode::Flat) {
       const Plane& f = pl[ds.light_plane];
       k[0] = vf_set1(f.c);
@@ -156,21 +151,61 @@ struct Fragments {
       for (int c = 0; c < 3; ++c) k[c] = attr(ds.light_plane + c);
     } else if constexpr (Mode == ShadingMode::Phong) {
       const int np = ds.normal_plane;
-      vf n[3], p[3];
-      for (int c = 0; c < 3; ++c) n[c] = vf_add(rows[np + c], vf_mul(vf_set1(pl[np + c].dx), fx));
+      for (int c = 0; c < 3; ++c) k[c] = vf_add(rows[np + c], vf_mul(vf_set1(pl[np + c].dx), fx));
       if constexpr (PointLights) {
-        for (int c = 0; c < 3; ++c) p[c] = attr(ds.world_plane + c);
+        for (int c = 0; c < 3; ++c) k[3 + c] = attr(ds.world_plane + c);
       }
-      light_factor<PointLights>(ds, n, p, k);
+    }
+  }
+
+  // Colours of kLanes fragments from their interpolated values.
+  static inline vi shade_values(const DrawState& ds, const vf* in, vm active) {
+    const vi opaque = vi_set1(static_cast<int32_t>(0xff000000u));
+    vf base[3];
+    if constexpr (Tex == TexFilter::Nearest) {
+      const vi texel = sample_nearest(ds, in[0], in[1], active);
+      if constexpr (Mode == ShadingMode::Unlit) return vi_or(texel, opaque);
+      base[0] = channel_of(texel, 0);
+      base[1] = channel_of(texel, 8);
+      base[2] = channel_of(texel, 16);
+    } else if constexpr (Tex == TexFilter::Bilinear) {
+      sample_bilinear(ds, in[0], in[1], active, base);
+      if constexpr (Mode == ShadingMode::Unlit) {
+        const vf one = vf_set1(1.0f);
+        return vi_or(vi_or(channel_byte(base[0], one), vi_sll<8>(channel_byte(base[1], one))),
+                     vi_or(vi_sll<16>(channel_byte(base[2], one)), opaque));
+      }
+    } else {
+      if constexpr (Mode == ShadingMode::Unlit) return vi_set1(static_cast<int32_t>(ds.base_packed));
+      for (int c = 0; c < 3; ++c) base[c] = vf_set1(ds.base[c]);
+    }
+    const vf* lit = in + kTex;
+    vf k[3];
+    if constexpr (Mode == ShadingMode::Phong) {
+      light_factor<PointLights>(ds, lit, PointLights ? lit + 3 : lit, k);
+    } else {
+      for (int c = 0; c < 3; ++c) k[c] = lit[c];
     }
     const vi r = channel_byte(base[0], k[0]), g = channel_byte(base[1], k[1]), b = channel_byte(base[2], k[2]);
     return vi_or(vi_or(r, vi_sll<8>(g)), vi_or(vi_sll<16>(b), opaque));
   }
+
+  static inline vi shade(const DrawState& ds, const Plane* pl, const vf* rows, vf fx, vf z, vm active) {
+    vf values[kStored > 0 ? kStored : 1];
+    interpolate(ds, pl, rows, fx, z, values);
+    return shade_values(ds, values, active);
+  }
 };
+
+// A deferred tile's fragments (TileWork::scratch): plane k of kDeferredValues holds value k of each
+// pixel's latest fragment, kDeferredTile floats per row; then one mark per pixel, all ones while a
+// fragment waits to be shaded (all zero between tiles).
+static inline float* deferred_plane(float* scratch, int k) { return scratch + static_cast<std::size_t>(k) * kDeferredTile * kDeferredTile; }
+static inline uint32_t* deferred_marks(float* scratch) { return reinterpret_cast<uint32_t*>(deferred_plane(scratch, kDeferredValues)); }
 
 template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTarget& rt, const TileRect& rect,
-                   bool full_tile, RasterCounters& counters) {
+                   bool full_tile, RasterCounters& counters, float* deferred) {
   using F = Fragments<Mode, Tex, Perspective, PointLights>;
   const int y_begin = imax(t.by0, rect.y0), y_end = imin(t.by1, rect.y1);
   const int x_lo = imax(t.bx0, rect.x0), x_hi = imin(t.bx1, rect.x1);
@@ -239,9 +274,21 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
         const vm pass = m_and(inside, m_gt_f(z, old_z));
         if (!m_any(pass)) continue;
         store_block_f(rt.depth + at, stride, blend_f(pass, old_z, z));
+        shaded += static_cast<uint64_t>(m_count(pass));
+        if (deferred) {
+          vf values[F::kStored > 0 ? F::kStored : 1];
+          F::interpolate(ds, pl, rows, fx, z, values);
+          const std::size_t local = static_cast<std::size_t>(by - rect.y0) * kDeferredTile + (bx - rect.x0);
+          for (int k = 0; k < F::kStored; ++k) {
+            float* plane = deferred_plane(deferred, k) + local;
+            store_block_f(plane, kDeferredTile, blend_f(pass, load_block_f(plane, kDeferredTile), values[k]));
+          }
+          uint32_t* marks = deferred_marks(deferred) + local;
+          store_block_i(marks, kDeferredTile, blend_i(pass, load_block_i(marks, kDeferredTile), vi_set1(-1)));
+          continue;
+        }
         const vi c = F::shade(ds, pl, rows, fx, z, pass);
         store_block_i(rt.color + at, stride, blend_i(pass, load_block_i(rt.color + at, stride), c));
-        shaded += static_cast<uint64_t>(m_count(pass));
       }
     }
   } else {
@@ -274,9 +321,21 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
         const vm pass = m_and(inside, m_gt_f(z, old_z));
         if (!m_any(pass)) continue;
         store_f(depth + gx, blend_f(pass, old_z, z));
+        shaded += static_cast<uint64_t>(m_count(pass));
+        if (deferred) {
+          vf values[F::kStored > 0 ? F::kStored : 1];
+          F::interpolate(ds, pl, rows, fx, z, values);
+          const std::size_t local = static_cast<std::size_t>(y - rect.y0) * kDeferredTile + (gx - rect.x0);
+          for (int k = 0; k < F::kStored; ++k) {
+            float* plane = deferred_plane(deferred, k) + local;
+            store_f(plane, blend_f(pass, load_f(plane), values[k]));
+          }
+          uint32_t* marks = deferred_marks(deferred) + local;
+          store_i(marks, blend_i(pass, load_i(marks), vi_set1(-1)));
+          continue;
+        }
         const vi c = F::shade(ds, pl, rows, fx, z, pass);
         store_i(color + gx, blend_i(pass, load_i(color + gx), c));
-        shaded += static_cast<uint64_t>(m_count(pass));
       }
     }
   }
@@ -285,11 +344,44 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
 }
 
 using DrawFn = void (*)(const ScreenTriangle&, const DrawState&, const RasterTarget&, const TileRect&, bool,
-                        RasterCounters&);
+                        RasterCounters&, float*);
 
 template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 struct DrawKernel {
   static constexpr DrawFn fn = draw_triangle<Mode, Tex, Perspective, PointLights>;
+};
+
+// The second pass of a deferred tile: every pixel with a waiting fragment gets its colour, from the
+// values its latest fragment left, and its mark is cleared. A pixel's final colour is that of the
+// last fragment to pass its depth test, so shading only that one gives the same bytes as shading
+// each fragment as it is drawn, with whole vectors of pixels instead of a few lanes per triangle.
+template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
+void shade_deferred(const DrawState& ds, const RasterTarget& rt, const TileRect& rect, float* deferred) {
+  using F = Fragments<Mode, Tex, Perspective, PointLights>;
+  uint32_t* marks = deferred_marks(deferred);
+  const vi zero = vi_set1(0);
+  for (int y = rect.y0; y < rect.y1; ++y) {
+    const std::size_t row = static_cast<std::size_t>(y - rect.y0) * kDeferredTile;
+    uint32_t* color = rt.color + static_cast<std::size_t>(y) * rt.stride;
+    // (Tiles start at multiples of 16 and rows are padded to 16: whole groups stay in the row.)
+    for (int x = rect.x0; x < rect.x1; x += kLanes) {
+      const std::size_t local = row + static_cast<std::size_t>(x - rect.x0);
+      const vm waiting = m_lt_i(load_i(marks + local), zero);
+      if (!m_any(waiting)) continue;
+      vf values[F::kStored > 0 ? F::kStored : 1];
+      for (int k = 0; k < F::kStored; ++k) values[k] = load_f(deferred_plane(deferred, k) + local);
+      const vi c = F::shade_values(ds, values, waiting);
+      store_i(color + x, blend_i(waiting, load_i(color + x), c));
+      store_i(marks + local, zero);
+    }
+  }
+}
+
+using ShadeFn = void (*)(const DrawState&, const RasterTarget&, const TileRect&, float*);
+
+template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
+struct ShadeKernel {
+  static constexpr ShadeFn fn = shade_deferred<Mode, Tex, Perspective, PointLights>;
 };
 
 // A tile that no triangle touches is only written by its clear, so the clear streams past the
@@ -325,8 +417,19 @@ void raster_tile(const TileWork& work, RasterCounters& counters) {
     if (work.bin_count == 0) clear_tile<true>(work);
     else clear_tile<false>(work);
   }
+  // Deferred shading (see shade_deferred) for textured draws, where there is scratch for the tile.
+  // Their texel fetches miss the caches and dominate a fragment's cost, and shading whole vectors
+  // once per pixel pays for writing and reading the fragments' values; for untextured draws it does
+  // not (Stage/raster, avx512: bunny, Phong, 2.64 -> 2.82 ms deferred; sphere, textured, 10.8 ->
+  // 10.0). A change of draw state shades what is waiting first, so later fragments still replace
+  // earlier ones in submission order.
+  const bool can_defer = work.scratch != nullptr && work.rect.x1 - work.rect.x0 <= kDeferredTile &&
+                         work.rect.y1 - work.rect.y0 <= kDeferredTile;
   const DrawState* last_state = nullptr;
   DrawFn draw = nullptr;
+  ShadeFn shade = nullptr;    // the current state's second pass, when it defers
+  bool waiting = false;       // fragments of last_state wait in work.scratch
+  float* deferred = nullptr;  // work.scratch while the current state defers
   for (int b = 0; b < work.bin_count; ++b) {
     const BinRange& bin = work.bins[b];
     for (uint32_t i = 0; i < bin.count; ++i) {
@@ -340,10 +443,17 @@ void raster_tile(const TileWork& work, RasterCounters& counters) {
           reinterpret_cast<const ScreenTriangle*>(bin.arena + static_cast<std::size_t>(ref & ~kBinFullTile) * 16u);
       const DrawState* ds = &work.draws[t->draw];
       if (ds != last_state) {
+        if (waiting) shade(*last_state, work.target, work.rect, work.scratch);
         draw = select_draw<DrawKernel>(*ds);
+        const bool defer = can_defer && ds->filter() != TexFilter::None;
+        shade = defer ? select_draw<ShadeKernel>(*ds) : nullptr;
+        deferred = defer ? work.scratch : nullptr;
+        waiting = false;
         last_state = ds;
       }
-      draw(*t, *ds, work.target, work.rect, (ref & kBinFullTile) != 0, counters);
+      draw(*t, *ds, work.target, work.rect, (ref & kBinFullTile) != 0, counters, deferred);
+      waiting = waiting || deferred != nullptr;
     }
   }
+  if (waiting) shade(*last_state, work.target, work.rect, work.scratch);
 }

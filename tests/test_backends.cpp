@@ -311,6 +311,9 @@ struct SoupOptions {
   Projection proj;
   int texture;  // 0 none, 1 checker, 2 noise of odd size
   int point_lights;
+  // 3: each triangle takes one of three materials at random (untextured, checker, noise): the
+  // draw state changes within tiles, between deferred and immediate shading (simd/kernel.inl).
+  int materials = 1;
 };
 
 Texture noise_texture(std::mt19937& rng) {
@@ -404,11 +407,17 @@ Model make_soup(const SoupOptions& o) {
     }
   }
   mesh.triangle_material.assign(mesh.triangle_count(), 0);
-  Material mat;
-  mat.diffuse = {uni(0.3f, 1.0f), uni(0.3f, 1.0f), uni(0.3f, 1.0f)};
-  if (o.texture == 1) mat.texture = std::make_shared<Texture>(make_checker_texture());
-  if (o.texture == 2) mat.texture = std::make_shared<Texture>(noise_texture(rng));
-  m.materials.push_back(mat);
+  for (int k = 0; k < o.materials; ++k) {
+    const int texture = o.materials == 1 ? o.texture : k % 3;
+    Material mat;
+    mat.diffuse = {uni(0.3f, 1.0f), uni(0.3f, 1.0f), uni(0.3f, 1.0f)};
+    if (texture == 1) mat.texture = std::make_shared<Texture>(make_checker_texture());
+    if (texture == 2) mat.texture = std::make_shared<Texture>(noise_texture(rng));
+    m.materials.push_back(mat);
+  }
+  if (o.materials > 1) {
+    for (uint16_t& mat : mesh.triangle_material) mat = static_cast<uint16_t>(rng() % static_cast<uint32_t>(o.materials));
+  }
   m.update_bounds();
   return m;
 }
@@ -431,7 +440,8 @@ Scene soup_scene(const Model& m, const SoupOptions& o) {
 TEST_P(BackendBitExact, RandomSoupsMatchScalar) {
   const Backend b = GetParam();
   const bool quick = quick_mode();
-  // 8 runs x 14,000 triangles: every shading mode, textured and not, point lights, orthographic.
+  // 8 runs x 14,000 triangles: every shading mode, textured and not, three materials mixed, point
+  // lights, orthographic.
   const int runs = quick ? 2 : 8, triangles = quick ? 4000 : 14000;
   int total = 0;
   for (int r = 0; r < runs; ++r) {
@@ -444,8 +454,9 @@ TEST_P(BackendBitExact, RandomSoupsMatchScalar) {
     o.proj = r == 5 ? Projection::Orthographic : Projection::Perspective;
     o.texture = r % 3;
     o.point_lights = (r == 3 || r == 7) ? 2 + r / 4 : 0;
+    o.materials = r % 3 == 1 ? 3 : 1;  // (runs 1, 4 and 7: flat, unlit, Phong with point lights)
     SCOPED_TRACE("soup seed " + std::to_string(o.seed) + " (" + mode_name(o.mode) + ", texture " +
-                 std::to_string(o.texture) + ", point lights " + std::to_string(o.point_lights) +
+                 std::to_string(o.texture) + ", materials " + std::to_string(o.materials) + ", point lights " + std::to_string(o.point_lights) +
                  (o.proj == Projection::Orthographic ? ", orthographic)" : ", perspective)"));
     const Model model = make_soup(o);
     const Scene scene = soup_scene(model, o);

@@ -19,6 +19,7 @@
 #include "pipeline/raster.h"
 #include "pipeline/setup.h"
 #include "pipeline/tile_bins.h"
+#include "pipeline/tile_scratch.h"
 #include "scene/model.h"
 
 namespace tr::test {
@@ -148,9 +149,11 @@ inline RasterRun raster_triangles(Framebuffer& fb, const std::vector<TestTri>& t
   }
   bins.finalize(grid.count());
   const RasterTarget target{fb.color_row(0), fb.depth_row(0), fb.overdraw_row(0), fb.stride()};
+  TileScratch scratch;  // deferred shading, as the renderer's threads have it
   for (int tile = 0; tile < grid.count(); ++tile) {
     const BinRange range = bins.range(tile);
-    const TileWork work{target, grid.rect(tile), draws.data(), &range, range.count ? 1 : 0, o.clear_color, true};
+    TileWork work{target, grid.rect(tile), draws.data(), &range, range.count ? 1 : 0, o.clear_color, true};
+    work.scratch = scratch.get();
     backend_raster_fn(test_backend())(work, run.counters);
   }
   return run;

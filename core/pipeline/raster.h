@@ -36,6 +36,11 @@ struct BinRange {
   uint32_t count;
 };
 
+// Scratch for deferred shading in the SIMD backends (simd/kernel.inl): for tiles of up to
+// kDeferredTile pixels a side, kDeferredValues interpolated values and a mark per pixel.
+inline constexpr int kDeferredTile = 64, kDeferredValues = 8;
+inline constexpr std::size_t kTileScratchFloats = static_cast<std::size_t>(kDeferredValues + 1) * kDeferredTile * kDeferredTile;
+
 struct TileWork {
   RasterTarget target;
   TileRect rect;
@@ -44,6 +49,9 @@ struct TileWork {
   int bin_count;
   uint32_t clear_color;  // the tile pass clears colour to this and depth to 0 first
   bool clear = true;
+  // kTileScratchFloats floats, 64-byte aligned and all zero, for this call alone (one per thread), or
+  // null: the SIMD backends then shade each fragment as it is drawn. Left all zero again.
+  float* scratch = nullptr;
 };
 
 struct RasterCounters {
