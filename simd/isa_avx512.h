@@ -104,4 +104,13 @@ static inline void store_block_f(float* p, std::ptrdiff_t stride, vf a) {
   _mm_storeu_ps(p + 3 * stride, _mm512_extractf32x4_ps(a, 3));
 }
 
+// Stores of the lanes in m only (deferred shading's fragment values): one masked store per row.
+static inline void store_f_masked(float* p, vm m, vf a) { _mm512_mask_store_ps(p, m, a); }
+static inline void store_block_f_masked(float* p, std::ptrdiff_t stride, vm m, vf a) {
+  _mm_mask_storeu_ps(p, static_cast<__mmask8>(m & 0xf), _mm512_castps512_ps128(a));
+  _mm_mask_storeu_ps(p + stride, static_cast<__mmask8>((m >> 4) & 0xf), _mm512_extractf32x4_ps(a, 1));
+  _mm_mask_storeu_ps(p + 2 * stride, static_cast<__mmask8>((m >> 8) & 0xf), _mm512_extractf32x4_ps(a, 2));
+  _mm_mask_storeu_ps(p + 3 * stride, static_cast<__mmask8>((m >> 12) & 0xf), _mm512_extractf32x4_ps(a, 3));
+}
+
 }  // namespace tr::avx512

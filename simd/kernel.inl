@@ -198,10 +198,10 @@ struct Fragments {
 };
 
 // A deferred tile's fragments (TileWork::scratch): plane k of kDeferredValues holds value k of each
-// pixel's latest fragment, kDeferredTile floats per row; then one mark per pixel, all ones while a
+// pixel's latest fragment, kDeferredTile floats per row; then one mark per pixel, 1.0f while a
 // fragment waits to be shaded (all zero between tiles).
 static inline float* deferred_plane(float* scratch, int k) { return scratch + static_cast<std::size_t>(k) * kDeferredTile * kDeferredTile; }
-static inline uint32_t* deferred_marks(float* scratch) { return reinterpret_cast<uint32_t*>(deferred_plane(scratch, kDeferredValues)); }
+static inline float* deferred_marks(float* scratch) { return deferred_plane(scratch, kDeferredValues); }
 
 template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTarget& rt, const TileRect& rect,
@@ -279,12 +279,8 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
           vf values[F::kStored > 0 ? F::kStored : 1];
           F::interpolate(ds, pl, rows, fx, z, values);
           const std::size_t local = static_cast<std::size_t>(by - rect.y0) * kDeferredTile + (bx - rect.x0);
-          for (int k = 0; k < F::kStored; ++k) {
-            float* plane = deferred_plane(deferred, k) + local;
-            store_block_f(plane, kDeferredTile, blend_f(pass, load_block_f(plane, kDeferredTile), values[k]));
-          }
-          uint32_t* marks = deferred_marks(deferred) + local;
-          store_block_i(marks, kDeferredTile, blend_i(pass, load_block_i(marks, kDeferredTile), vi_set1(-1)));
+          for (int k = 0; k < F::kStored; ++k) store_block_f_masked(deferred_plane(deferred, k) + local, kDeferredTile, pass, values[k]);
+          store_block_f_masked(deferred_marks(deferred) + local, kDeferredTile, pass, vf_set1(1.0f));
           continue;
         }
         const vi c = F::shade(ds, pl, rows, fx, z, pass);
@@ -326,12 +322,8 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
           vf values[F::kStored > 0 ? F::kStored : 1];
           F::interpolate(ds, pl, rows, fx, z, values);
           const std::size_t local = static_cast<std::size_t>(y - rect.y0) * kDeferredTile + (gx - rect.x0);
-          for (int k = 0; k < F::kStored; ++k) {
-            float* plane = deferred_plane(deferred, k) + local;
-            store_f(plane, blend_f(pass, load_f(plane), values[k]));
-          }
-          uint32_t* marks = deferred_marks(deferred) + local;
-          store_i(marks, blend_i(pass, load_i(marks), vi_set1(-1)));
+          for (int k = 0; k < F::kStored; ++k) store_f_masked(deferred_plane(deferred, k) + local, pass, values[k]);
+          store_f_masked(deferred_marks(deferred) + local, pass, vf_set1(1.0f));
           continue;
         }
         const vi c = F::shade(ds, pl, rows, fx, z, pass);
@@ -358,21 +350,21 @@ struct DrawKernel {
 template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 void shade_deferred(const DrawState& ds, const RasterTarget& rt, const TileRect& rect, float* deferred) {
   using F = Fragments<Mode, Tex, Perspective, PointLights>;
-  uint32_t* marks = deferred_marks(deferred);
-  const vi zero = vi_set1(0);
+  float* marks = deferred_marks(deferred);
+  const vf zero = vf_set1(0.0f);
   for (int y = rect.y0; y < rect.y1; ++y) {
     const std::size_t row = static_cast<std::size_t>(y - rect.y0) * kDeferredTile;
     uint32_t* color = rt.color + static_cast<std::size_t>(y) * rt.stride;
     // (Tiles start at multiples of 16 and rows are padded to 16: whole groups stay in the row.)
     for (int x = rect.x0; x < rect.x1; x += kLanes) {
       const std::size_t local = row + static_cast<std::size_t>(x - rect.x0);
-      const vm waiting = m_lt_i(load_i(marks + local), zero);
+      const vm waiting = m_gt_f(load_f(marks + local), zero);
       if (!m_any(waiting)) continue;
       vf values[F::kStored > 0 ? F::kStored : 1];
       for (int k = 0; k < F::kStored; ++k) values[k] = load_f(deferred_plane(deferred, k) + local);
       const vi c = F::shade_values(ds, values, waiting);
       store_i(color + x, blend_i(waiting, load_i(color + x), c));
-      store_i(marks + local, zero);
+      store_f(marks + local, zero);
     }
   }
 }
@@ -420,9 +412,9 @@ void raster_tile(const TileWork& work, RasterCounters& counters) {
   // Deferred shading (see shade_deferred) for textured draws, where there is scratch for the tile.
   // Their texel fetches miss the caches and dominate a fragment's cost, and shading whole vectors
   // once per pixel pays for writing and reading the fragments' values; for untextured draws it does
-  // not (Stage/raster, avx512: bunny, Phong, 2.64 -> 2.82 ms deferred; sphere, textured, 10.8 ->
-  // 10.0). A change of draw state shades what is waiting first, so later fragments still replace
-  // earlier ones in submission order.
+  // not (Stage/raster, avx512, interleaved runs: sphere, textured, 10.1 -> 8.7 ms deferred; bunny,
+  // Phong untextured, 2.6-2.7 ms either way). A change of draw state shades what is waiting first,
+  // so later fragments still replace earlier ones in submission order.
   const bool can_defer = work.scratch != nullptr && work.rect.x1 - work.rect.x0 <= kDeferredTile &&
                          work.rect.y1 - work.rect.y0 <= kDeferredTile;
   const DrawState* last_state = nullptr;
