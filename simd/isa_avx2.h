@@ -80,8 +80,8 @@ static inline void store_block_f(float* p, std::ptrdiff_t stride, vf a) {
   _mm_storeu_ps(p + stride, _mm256_extractf128_ps(a, 1));
 }
 
-// Stores of the lanes in m only (deferred shading's fragment values). (A masked store instruction
-// exists, vmaskmovps, but a load, blend and store is as fast and works for every width.)
+// Stores of the lanes in m only (deferred shading's fragment values), as a load, blend and store.
+// (vmaskmovps would be one instruction; it was not measured against this.)
 static inline void store_f_masked(float* p, vm m, vf a) { store_f(p, blend_f(m, load_f(p), a)); }
 static inline void store_block_f_masked(float* p, std::ptrdiff_t stride, vm m, vf a) {
   store_block_f(p, stride, blend_f(m, load_block_f(p, stride), a));

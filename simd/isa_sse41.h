@@ -80,8 +80,7 @@ static inline vf load_block_f(const float* p, std::ptrdiff_t) { return _mm_loadu
 static inline void store_block_i(uint32_t* p, std::ptrdiff_t, vi a) { _mm_storeu_si128(reinterpret_cast<__m128i*>(p), a); }
 static inline void store_block_f(float* p, std::ptrdiff_t, vf a) { _mm_storeu_ps(p, a); }
 
-// Stores of the lanes in m only (deferred shading's fragment values). (A masked store instruction
-// exists, vmaskmovps, but a load, blend and store is as fast and works for every width.)
+// Stores of the lanes in m only (deferred shading's fragment values), as a load, blend and store.
 static inline void store_f_masked(float* p, vm m, vf a) { store_f(p, blend_f(m, load_f(p), a)); }
 static inline void store_block_f_masked(float* p, std::ptrdiff_t stride, vm m, vf a) {
   store_block_f(p, stride, blend_f(m, load_block_f(p, stride), a));
