@@ -420,8 +420,7 @@ void raster_tile(const TileWork& work, RasterCounters& counters) {
   const DrawState* last_state = nullptr;
   DrawFn draw = nullptr;
   ShadeFn shade = nullptr;    // the current state's second pass, when it defers
-  bool waiting = false;       // fragments of last_state wait in work.scratch
-  float* deferred = nullptr;  // work.scratch while the current state defers
+  float* deferred = nullptr;  // work.scratch while the current state (and its fragments) defers
   for (int b = 0; b < work.bin_count; ++b) {
     const BinRange& bin = work.bins[b];
     for (uint32_t i = 0; i < bin.count; ++i) {
@@ -435,17 +434,15 @@ void raster_tile(const TileWork& work, RasterCounters& counters) {
           reinterpret_cast<const ScreenTriangle*>(bin.arena + static_cast<std::size_t>(ref & ~kBinFullTile) * 16u);
       const DrawState* ds = &work.draws[t->draw];
       if (ds != last_state) {
-        if (waiting) shade(*last_state, work.target, work.rect, work.scratch);
+        if (deferred) shade(*last_state, work.target, work.rect, deferred);
         draw = select_draw<DrawKernel>(*ds);
         const bool defer = can_defer && ds->filter() != TexFilter::None;
         shade = defer ? select_draw<ShadeKernel>(*ds) : nullptr;
         deferred = defer ? work.scratch : nullptr;
-        waiting = false;
         last_state = ds;
       }
       draw(*t, *ds, work.target, work.rect, (ref & kBinFullTile) != 0, counters, deferred);
-      waiting = waiting || deferred != nullptr;
     }
   }
-  if (waiting) shade(*last_state, work.target, work.rect, work.scratch);
+  if (deferred) shade(*last_state, work.target, work.rect, deferred);
 }
