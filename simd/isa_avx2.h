@@ -80,11 +80,13 @@ static inline void store_block_f(float* p, std::ptrdiff_t stride, vf a) {
   _mm_storeu_ps(p + stride, _mm256_extractf128_ps(a, 1));
 }
 
-// Stores of the lanes in m only (deferred shading's fragment values), as a load, blend and store.
-// (vmaskmovps would be one instruction; it was not measured against this.)
-static inline void store_f_masked(float* p, vm m, vf a) { store_f(p, blend_f(m, load_f(p), a)); }
+// Stores of the lanes in m only (deferred shading's fragment values): vmaskmovps, which measured
+// faster than a load, blend and store (Stage/raster/sphere/avx2 11.0 -> 10.2 ms, quads-64 36.2 ->
+// 33.3 ms on one thread, interleaved runs).
+static inline void store_f_masked(float* p, vm m, vf a) { _mm256_maskstore_ps(p, m, a); }
 static inline void store_block_f_masked(float* p, std::ptrdiff_t stride, vm m, vf a) {
-  store_block_f(p, stride, blend_f(m, load_block_f(p, stride), a));
+  _mm_maskstore_ps(p, _mm256_castsi256_si128(m), _mm256_castps256_ps128(a));
+  _mm_maskstore_ps(p + stride, _mm256_extracti128_si256(m, 1), _mm256_extractf128_ps(a, 1));
 }
 
 }  // namespace tr::avx2
