@@ -2,7 +2,7 @@
 // and the console presenter on the real spot-console frames. Families (for --benchmark_filter):
 //   Scene/<scene>/<backend>/threads:<n>   whole frames, the model turning one degree per iteration
 //   Fillrate/<backend>/px:<area>          raster only, right triangles of that many pixels
-//   Stage/vertex/<model>/<sse2|avx2>, Stage/setup_bin/<model>, Stage/raster/<model>/<backend>
+//   Stage/vertex/<model>/<sse2|avx2>, Stage/setup_bin/<model>[/band:0of2], Stage/raster/<model>/<backend>
 //   Present/spot-console/...              ConsolePresenter::encode on rendered frames
 // Models and textures are loaded once (a static SceneBuilder) outside every timed region.
 #include <benchmark/benchmark.h>
@@ -278,17 +278,20 @@ void stage_vertex(benchmark::State& state, std::string scene_name, Backend loops
       benchmark::Counter(double(mesh.vertex_count()) * double(state.iterations()) * 1e-6, benchmark::Counter::kIsRate);
 }
 
-void stage_setup_bin(benchmark::State& state, std::string scene_name) {
+// bands > 1: band 0 of that many, the work one worker of a banded frame repeats and does.
+void stage_setup_bin(benchmark::State& state, std::string scene_name, int bands) {
   StageSetup& s = stage(scene_name);
   const Mesh& mesh = s.model->mesh;
   ChunkBins bins;  // its own, so the raster benchmark's prepared bins stay as they are
   std::vector<LineSegment> lines;
   FrameStats fs;
+  PrimitiveStageParams params = s.primitive;
+  params.band = TileBand{0, bands};
   for (auto _ : state) {
     fs = FrameStats{};
     PrimitiveOutput out{&bins, &lines, &fs};
     bins.reset(s.frame.grid.count());
-    run_primitive_stage(s.primitive, 0, mesh.triangle_count(), out);
+    run_primitive_stage(params, 0, mesh.triangle_count(), out);
     bins.finalize(s.frame.grid.count());
     benchmark::DoNotOptimize(bins.count(0));
   }
@@ -399,8 +402,12 @@ const bool registered = [] {
       benchmark::RegisterBenchmark(("Stage/vertex/" + model + "/avx2").c_str(), stage_vertex, std::string(scene), Backend::Avx2)
           ->Unit(benchmark::kMillisecond);
     }
-    benchmark::RegisterBenchmark(("Stage/setup_bin/" + model).c_str(), stage_setup_bin, std::string(scene))
+    benchmark::RegisterBenchmark(("Stage/setup_bin/" + model).c_str(), stage_setup_bin, std::string(scene), 1)
         ->Unit(benchmark::kMillisecond);
+    if (model == "bunny") {  // banded on 2 threads (sphere-1m is not)
+      benchmark::RegisterBenchmark(("Stage/setup_bin/" + model + "/band:0of2").c_str(), stage_setup_bin, std::string(scene), 2)
+          ->Unit(benchmark::kMillisecond);
+    }
     for (Backend b : backends) {
       benchmark::RegisterBenchmark(("Stage/raster/" + model + "/" + backend_name(b)).c_str(), stage_raster,
                                    std::string(scene), b)
