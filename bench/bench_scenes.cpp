@@ -278,20 +278,36 @@ void stage_vertex(benchmark::State& state, std::string scene_name, Backend loops
       benchmark::Counter(double(mesh.vertex_count()) * double(state.iterations()) * 1e-6, benchmark::Counter::kIsRate);
 }
 
-// bands > 1: band 0 of that many, the work one worker of a banded frame repeats and does.
+// bands > 1: what the worker of band 0 does in a banded frame of that many bands: the cull pass of
+// the first share (slice) of the triangles, then setup and binning of what every share listed for
+// band 0 (the other shares' lists, made by the other workers, are made once beforehand).
 void stage_setup_bin(benchmark::State& state, std::string scene_name, int bands) {
   StageSetup& s = stage(scene_name);
   const Mesh& mesh = s.model->mesh;
+  const std::size_t tris = mesh.triangle_count(), n = static_cast<std::size_t>(bands);
   ChunkBins bins;  // its own, so the raster benchmark's prepared bins stay as they are
   std::vector<LineSegment> lines;
   FrameStats fs;
   PrimitiveStageParams params = s.primitive;
   params.band = TileBand{0, bands};
+  std::vector<std::vector<uint32_t>> lists(n * n);  // lists[share * n + band]
+  for (std::size_t share = 1; share < n; ++share) {
+    cull_for_bands(params, tris * share / n, tris * (share + 1) / n, &lists[share * n], fs);
+  }
   for (auto _ : state) {
     fs = FrameStats{};
     PrimitiveOutput out{&bins, &lines, &fs};
     bins.reset(s.frame.grid.count());
-    run_primitive_stage(params, 0, mesh.triangle_count(), out);
+    if (bands == 1) {
+      run_primitive_stage(params, 0, tris, out);
+    } else {
+      for (std::size_t b = 0; b < n; ++b) lists[b].clear();
+      cull_for_bands(params, 0, tris / n, &lists[0], fs);
+      for (std::size_t share = 0; share < n; ++share) {
+        params.listed = lists[share * n].data();
+        run_primitive_stage(params, 0, lists[share * n].size(), out);
+      }
+    }
     bins.finalize(s.frame.grid.count());
     benchmark::DoNotOptimize(bins.count(0));
   }

@@ -5,12 +5,13 @@
 //   4 raster stage    parallel over tiles, heaviest first; a tile replays chunk 0, 1, ... in order
 //   5 lines / points  wireframe edges and points, in submission order, after the triangles
 // A frame with few triangles on several threads is banded instead (kBandedMaxTriangleWork): each
-// worker runs stages 2-4 for its own rows of tiles. Either way each tile sees the same triangles in
-// the same order, so the bytes do not depend on the path.
+// worker runs stages 2-4 for its own rows of tiles, sharing only the culling. Either way each tile
+// sees the same triangles in the same order, so the bytes do not depend on the path.
 // Buffers live in Impl and are reused frame to frame, so a steady-state frame does not allocate.
 #include "renderer.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
@@ -38,15 +39,20 @@ constexpr std::size_t kSmallFrameTriangles = 20'000;
 constexpr std::size_t kVertexBlock = 8192;
 
 // Frames with few triangles on several threads are banded: the tile rows are dealt out to the
-// workers (row r to worker r % n) and each worker draws its band start to finish: every vertex,
-// every triangle up to the band test, setup and binning of the triangles that reach its rows, then
-// its tiles. The vertex stage and the culling loop are repeated in every band, but nothing one
-// worker writes is read by another; in the shared pipeline, moving vertices and set-up triangles
-// between the cores' caches cost more than the stages themselves (the primitive stage took as long
-// on two threads as on one). Measured on 2 threads (Scene/ benchmark, avx512): spot-console 0.237 ->
-// 0.183 ms, bunny-1080p 3.46 -> 2.80, spot-1080p 0.99 -> 0.87; sphere-1m 16.0 -> 18.5 (the repeated
-// work on a million triangles) and the 65k-triangle sphere 3.16 -> 3.26 are why the repeated work is
-// bounded: triangles x threads up to this.
+// workers (row r to band r % n) and each worker draws its band start to finish: every vertex (into
+// its own buffer), then setup and binning of the triangles that reach its rows, then its tiles. Only
+// the culling is shared: the triangles are cut into n slices (shares), each culled once, by
+// whichever worker takes it, into a list per band of the triangles that reach that band's rows
+// (cull_for_bands); a band sets up the triangles of its lists, share by share. So the vertex stage
+// is repeated in every band, but apart from those short lists nothing one worker writes is read by
+// another; in the shared pipeline, moving vertices and set-up triangles between the cores' caches
+// cost more than the stages themselves (the primitive stage took as long on two threads as on one).
+// Measured on 2 threads (Scene/ benchmark, avx512): banded against shared, spot-console 0.237 ->
+// 0.183 ms, bunny-1080p 3.46 -> 2.80, spot-1080p 0.99 -> 0.87 (when every band still culled every
+// triangle); culling shared against culling in every band, bunny-1080p 2.57 -> 2.34, spot-console
+// 0.165 -> 0.162, spot-1080p 0.76 -> 0.75 (6 interleaved rounds). The repeated vertex stage is why
+// banding is bounded: the 262k-triangle sphere draws in 5.58 ms banded and 5.66 shared, sphere-1m in
+// 14.2 banded and 13.4 shared (4 interleaved rounds). Triangles x threads up to this:
 constexpr std::size_t kBandedMaxTriangleWork = 1u << 18;  // 262,144: 131k triangles on 2 threads
 
 struct InstanceWork {
@@ -68,6 +74,9 @@ struct Band {
   std::vector<VertexBuffer> vertices;
   ChunkBins bins;
   FrameStats stats;
+  // What the cull pass of share b (the b-th slice of each instance's triangles) found to reach each
+  // band: lists[instance * band_count + band] (cull_for_bands).
+  std::vector<std::vector<uint32_t>> lists;
 };
 
 void fill_lighting(const Lights& lights, DrawState& ds) {
@@ -424,12 +433,29 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
   const RasterTarget target{fb.renderer_color(), fb.renderer_depth(), fb.renderer_overdraw(), fb.stride()};
   std::vector<uint8_t>& clean = fb.clean_tiles(grid.tile_size, tiles, scene.clear_color);
   ensure_tile_scratch();
+  // The lists have room for every triangle of their share before the workers start: a share,
+  // once taken, must be finished (the other workers wait for it), so its pass may not throw.
+  const std::size_t n = static_cast<std::size_t>(band_count);
+  for (std::size_t s = 0; s < n; ++s) {
+    bands[s].lists.resize(instances.size() * n);
+    for (std::size_t i = 0; i < instances.size(); ++i) {
+      const std::size_t tris = instances[i].instance->model->mesh.triangle_count();
+      for (std::size_t t = 0; t < n; ++t) bands[s].lists[i * n + t].reserve(tris * (s + 1) / n - tris * s / n);
+    }
+  }
+  std::atomic<std::size_t> next_share{0}, shares_done{0};
   pool.run([&] {
-    pool.for_each(static_cast<std::size_t>(band_count), [&](std::size_t b, int slot) {
+    pool.for_each(n, [&](std::size_t b, int slot) {
       Band& band = bands[b];
       band.vertices.resize(instances.size());
-      band.bins.reset(tiles, total_tris / static_cast<std::size_t>(band_count) + 1);
+      band.bins.reset(tiles, total_tris / n + 1);
       band.stats = FrameStats{};
+      auto params = [&](std::size_t i) {
+        PrimitiveStageParams pp = instances[i].primitive;
+        pp.vertices = &band.vertices[i];
+        pp.band = TileBand{static_cast<int>(b), band_count};
+        return pp;
+      };
       for (std::size_t i = 0; i < instances.size(); ++i) {
         const InstanceWork& w = instances[i];
         if (!w.visible) continue;
@@ -437,11 +463,30 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
         VertexBuffer& vb = band.vertices[i];
         vb.resize(mesh.vertex_count(), w.vertex.layout);
         run_vertex_stage(mesh, w.vertex, 0, mesh.vertex_count(), vb);
-        PrimitiveStageParams pp = w.primitive;
-        pp.vertices = &vb;
-        pp.band = TileBand{static_cast<int>(b), band_count};
+      }
+      // The cull pass, share by share, whoever is free taking the next (so no worker waits for one
+      // that has not started); then, once every share is done, setup and binning of what each share
+      // listed for this band, in share order, which is submission order.
+      for (std::size_t s; (s = next_share.fetch_add(1)) < n;) {
+        for (std::size_t i = 0; i < instances.size(); ++i) {
+          std::vector<uint32_t>* lists = &bands[s].lists[i * n];
+          for (std::size_t t = 0; t < n; ++t) lists[t].clear();
+          if (!instances[i].visible) continue;
+          const std::size_t tris = instances[i].instance->model->mesh.triangle_count();
+          cull_for_bands(params(i), tris * s / n, tris * (s + 1) / n, lists, band.stats);
+        }
+        shares_done.fetch_add(1, std::memory_order_release);
+      }
+      while (shares_done.load(std::memory_order_acquire) < n) std::this_thread::yield();
+      for (std::size_t i = 0; i < instances.size(); ++i) {
+        if (!instances[i].visible) continue;
+        PrimitiveStageParams pp = params(i);
         PrimitiveOutput out{&band.bins, nullptr, &band.stats};
-        run_primitive_stage(pp, 0, mesh.triangle_count(), out);
+        for (std::size_t s = 0; s < n; ++s) {
+          const std::vector<uint32_t>& list = bands[s].lists[i * n + b];
+          pp.listed = list.data();
+          run_primitive_stage(pp, 0, list.size(), out);
+        }
       }
       band.bins.finalize(tiles);
       for (int ty = static_cast<int>(b); ty < grid.tiles_y; ty += band_count) {

@@ -513,6 +513,41 @@ TEST_P(BackendBitExact, BandedFramesCountLikeOneThread) {
   }
 }
 
+// Banded frames of several instances: each instance's triangles are culled in slices and listed
+// per band separately. Four instances of spot: one seen whole, one overlapping it (the later one
+// must lose ties as in one thread), one cut by the near plane, one behind the camera (culled as
+// an instance), with every band count that divides the tile rows unevenly.
+TEST_P(BackendBitExact, BandedFramesOfSeveralInstancesMatchOneThread) {
+  const Backend b = GetParam();
+  SceneSpec spec = *find_scene("spot-console");
+  Scene scene = builder().build(spec, 40);
+  ASSERT_EQ(scene.instances.size(), 1u);
+  const ModelInstance spot = scene.instances[0];
+  for (const glm::vec3 offset : {glm::vec3(0.35f, 0.1f, -0.3f), glm::vec3(-0.3f, 0.0f, 2.2f), glm::vec3(0.0f, 0.0f, 9.0f)}) {
+    ModelInstance more = spot;
+    more.transform.translation += offset;
+    more.transform.rotation_deg.y += 50.0f;
+    scene.instances.push_back(more);
+  }
+  RenderSettings st;
+  Framebuffer ref(spec.width, spec.height), got(spec.width, spec.height);
+  FrameStats s1;
+  Renderer(RendererConfig{b, 1, 16}).render(scene, st, ref, &s1);
+  EXPECT_GT(s1.clipped, 0u) << "the instance at the camera must be clipped";
+  EXPECT_GT(s1.culled_instance, 0u) << "the instance behind the camera must be culled";
+  for (const int threads : {2, 3, 5}) {
+    for (const int tile : {16, 32}) {
+      FrameStats sn;
+      got.clear(0xdeadbeefu, -1.0f);
+      Renderer(RendererConfig{b, threads, tile}).render(scene, st, got, &sn);
+      const std::string what = std::string(backend_name(b)) + ", " + std::to_string(threads) + " threads, tile " + std::to_string(tile);
+      EXPECT_TRUE(compare_buffers(ref, got).empty()) << what;
+      expect_same_triangle_fates(sn, s1, what);
+      EXPECT_EQ(sn.pixels_shaded, s1.pixels_shaded) << what;
+    }
+  }
+}
+
 TEST_P(BackendBitExact, DeterministicAcrossRunsAndThreads) {
   const Backend b = GetParam();
   SceneSpec spec = *find_scene("bunny-1080p");

@@ -64,8 +64,9 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
   ClipVertex poly[kMaxClipVertices];
   ProjectedVertex projected[kMaxClipVertices];
 
-  // The loop runs once per submitted triangle and most leave it within a few instructions (back
-  // faces, off-screen): raw pointers and the commonest counters in locals keep that path short.
+  // The loop runs once per triangle and most leave it within a few instructions (back faces,
+  // off-screen): raw pointers and the commonest counters in locals keep that path short. (Over a
+  // banded frame's lists the triangles have passed these tests once already; they pass again.)
   const uint32_t* indices = mesh.indices.data();
   const uint32_t* outcodes = vb.outcode.data();
   const ProjectedVertex* screen = vb.screen.data();
@@ -73,10 +74,11 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
   sp.draw = p.draw_of_material[0];
   const bool cull_back = sp.cull == CullMode::Back, cull_front = sp.cull == CullMode::Front;
   uint64_t n_invalid = 0, n_outside = 0, n_degenerate = 0, n_backface = 0;
-  const bool banded = p.band.count > 1, band_zero = p.band.index == 0;
-  const int height = sp.viewport.height;
+  const bool band_zero = p.band.index == 0;
+  const uint32_t* listed = p.listed;
 
-  for (std::size_t tri = tri_begin; tri < tri_end; ++tri) {
+  for (std::size_t entry = tri_begin; entry < tri_end; ++entry) {
+    const std::size_t tri = listed ? (listed[entry] & kListedIndex) : entry;
     const uint32_t i0 = indices[3 * tri], i1 = indices[3 * tri + 1], i2 = indices[3 * tri + 2];
     const uint32_t c0 = outcodes[i0], c1 = outcodes[i1], c2 = outcodes[i2];
     if ((c0 | c1 | c2) & kVertexInvalid) {
@@ -115,15 +117,7 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
         ++n_backface;
         continue;
       }
-      if (banded) {
-        // The pixel rows setup will give the triangle (its bounding box, clamped to the frame):
-        // skipped when they miss the band's tile rows; counted by the band of the first row.
-        const int64_t min_y = std::min({s0.y, s1.y, s2.y}), max_y = std::max({s0.y, s1.y, s2.y});
-        const int row0 = std::max(first_centre_at_or_after(min_y), 0), row1 = std::min(first_centre_at_or_after(max_y), height);
-        const int tr0 = std::min(row0, height - 1) >> p.grid->shift, tr1 = std::max(row1 - 1, row0) >> p.grid->shift;
-        em.counted = p.band.has_row(tr0);
-        if (!em.counted && (row0 >= row1 || !p.band.reaches(tr0, std::min(tr1, p.grid->tiles_y - 1)))) continue;
-      }
+      if (listed) em.counted = (listed[entry] & kListedCounted) != 0;
       light_face();
       const SetupInput in{{s0, s1, s2}, {vb.varyings(i0), vb.varyings(i1), vb.varyings(i2)}, area2};
       const bool drawn = em.emit(in, sp, result);
@@ -192,7 +186,7 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
     else if (any_empty) count(st.dropped_empty);
     else count(st.dropped_degenerate);
   }
-  if (band_zero) {  // the outcomes decided before the band test, the same in every band
+  if (!listed) {  // (a banded frame's cull pass counts these), the same in every band
     st.triangles_submitted += tri_end - tri_begin;
     st.dropped_invalid += n_invalid;
     st.culled_outside += n_outside;
@@ -201,6 +195,59 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
   }
   st.bin_entries += em.bin_stats.entries;
   st.full_tile_entries += em.bin_stats.full_tiles;
+}
+
+void cull_for_bands(const PrimitiveStageParams& p, std::size_t tri_begin, std::size_t tri_end,
+                    std::vector<uint32_t>* lists, FrameStats& st) {
+  const Mesh& mesh = *p.mesh;
+  const VertexBuffer& vb = *p.vertices;
+  const uint32_t* indices = mesh.indices.data();
+  const uint32_t* outcodes = vb.outcode.data();
+  const ProjectedVertex* screen = vb.screen.data();
+  const bool cull_back = p.setup.cull == CullMode::Back, cull_front = p.setup.cull == CullMode::Front;
+  const int height = p.setup.viewport.height, shift = p.grid->shift;
+  const int bands = p.band.count;
+  uint64_t n_invalid = 0, n_outside = 0, n_degenerate = 0, n_backface = 0;
+  for (std::size_t tri = tri_begin; tri < tri_end; ++tri) {
+    const uint32_t i0 = indices[3 * tri], i1 = indices[3 * tri + 1], i2 = indices[3 * tri + 2];
+    const uint32_t c0 = outcodes[i0], c1 = outcodes[i1], c2 = outcodes[i2];
+    const uint32_t index = static_cast<uint32_t>(tri);
+    if ((c0 | c1 | c2) & kVertexInvalid) {
+      ++n_invalid;
+      continue;
+    }
+    if (c0 & c1 & c2 & kOutView) {
+      ++n_outside;
+      continue;
+    }
+    if ((c0 | c1 | c2) & kOutClip) {  // every band clips it (band 0 counts it)
+      for (int b = 0; b < bands; ++b) lists[b].push_back(index | (b == 0 ? kListedCounted : 0u));
+      continue;
+    }
+    const ProjectedVertex &s0 = screen[i0], &s1 = screen[i1], &s2 = screen[i2];
+    const int64_t area2 = (int64_t(s1.x) - s0.x) * (int64_t(s2.y) - s0.y) - (int64_t(s2.x) - s0.x) * (int64_t(s1.y) - s0.y);
+    if (area2 == 0) {
+      ++n_degenerate;
+      continue;
+    }
+    if ((cull_back && area2 > 0) || (cull_front && area2 < 0)) {
+      ++n_backface;
+      continue;
+    }
+    // The tile rows of the pixel rows [row0, row1) setup will give the triangle (its bounding box
+    // clamped to the frame). The band of the first counts it; when the rows are empty it comes out
+    // of setup empty, counted there.
+    const int64_t min_y = std::min({s0.y, s1.y, s2.y}), max_y = std::max({s0.y, s1.y, s2.y});
+    const int row0 = std::max(first_centre_at_or_after(min_y), 0), row1 = std::min(first_centre_at_or_after(max_y), height);
+    const int tr0 = std::min(row0, height - 1) >> shift, tr1 = row0 < row1 ? (row1 - 1) >> shift : tr0;
+    lists[p.band.band_of(tr0)].push_back(index | kListedCounted);
+    for (int r = tr0 + 1; r <= tr1 && r < tr0 + bands; ++r) lists[p.band.band_of(r)].push_back(index);
+  }
+  st.triangles_submitted += tri_end - tri_begin;
+  st.dropped_invalid += n_invalid;
+  st.culled_outside += n_outside;
+  st.dropped_degenerate += n_degenerate;
+  st.culled_backface += n_backface;
 }
 
 }  // namespace tr

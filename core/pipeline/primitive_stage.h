@@ -28,12 +28,26 @@ struct PrimitiveStageParams {
   bool point_lights = false;
   bool wireframe = false;                // emit edges of visible triangles instead of binning them
   const TileGrid* grid = nullptr;
-  // A banded frame (renderer.cpp) runs this stage once per band over every triangle. This pass
-  // sets up only the triangles that reach the band's tile rows and bins them only there; each
-  // triangle is counted in exactly one band (see TileBand), so the bands' statistics add up to
-  // those of an unbanded frame.
+  // A banded frame (renderer.cpp) first runs cull_for_bands over slices of the triangles, which
+  // lists for every band the triangles that can reach its tile rows; then, per band, this stage
+  // over those lists (`listed`), binning only to the band's rows. Each triangle is counted in
+  // exactly one band, so the bands' statistics add up to those of an unbanded frame.
   TileBand band;
+  // When set, the stage runs over the entries listed[tri_begin, tri_end) of cull_for_bands
+  // (triangle index | kListedCounted) instead of the triangles [tri_begin, tri_end).
+  const uint32_t* listed = nullptr;
 };
+
+inline constexpr uint32_t kListedCounted = 1u << 31;  // this band counts the triangle's outcome
+inline constexpr uint32_t kListedIndex = kListedCounted - 1;
+
+// The cull pass of a banded frame over triangles [tri_begin, tri_end) (fewer than 2^31): appends
+// each triangle that goes on to setup to lists[b] of every band b of p.band.count whose tile rows
+// its pixel rows reach, flagged kListedCounted for the band of its first row, and each triangle to
+// be clipped to every list (band 0 counts it). Counts in `stats` the outcomes it decides:
+// submitted, invalid, outside, degenerate and back-facing triangles.
+void cull_for_bands(const PrimitiveStageParams& p, std::size_t tri_begin, std::size_t tri_end,
+                    std::vector<uint32_t>* lists, FrameStats& stats);
 
 struct PrimitiveOutput {
   ChunkBins* bins = nullptr;

@@ -29,16 +29,10 @@ struct TileBand {
   TileBand(int band_index, int band_count)
       : index(band_index), count(band_count), mask((band_count & (band_count - 1)) == 0 ? band_count - 1 : -1) {}
 
-  // (Asked once or twice per triangle: for the usual power-of-two thread counts a mask, not a
-  // division, which costs tens of cycles.)
-  bool has_row(int r) const { return mask >= 0 ? (r & mask) == index : r % count == index; }
-  // Whether the rows [r0, r1] include one of the band's.
-  bool reaches(int r0, int r1) const {
-    if (r1 - r0 + 1 >= count) return true;
-    for (int r = r0; r <= r1; ++r)
-      if (has_row(r)) return true;
-    return false;
-  }
+  // The band tile row r belongs to. (Asked for every triangle: for the usual power-of-two thread
+  // counts a mask, not a division, which costs tens of cycles.)
+  int band_of(int r) const { return mask >= 0 ? r & mask : r % count; }
+  bool has_row(int r) const { return band_of(r) == index; }
 };
 
 struct BinStats {
