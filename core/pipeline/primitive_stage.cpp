@@ -16,6 +16,41 @@ double homogeneous_orientation(const glm::vec4& a, const glm::vec4& b, const glm
   return ax * (by * cw - bw * cy) - ay * (bx * cw - bw * cx) + aw * (bx * cy - by * cx);
 }
 
+// The first tests of every triangle, from its vertices' outcodes and snapped positions, in the
+// order their outcomes are counted: one vertex invalid, all outside one plane of the view volume,
+// to be clipped, then (for the others) zero area and facing.
+enum class EarlyFate : uint8_t { Invalid, Outside, Clip, Degenerate, BackFace, Setup };
+
+struct EarlyTests {
+  const uint32_t* outcodes;
+  const ProjectedVertex* screen;
+  bool cull_back, cull_front;
+  uint64_t invalid = 0, outside = 0, degenerate = 0, backface = 0;  // the rejected, counted
+
+  // For Setup, `area2` is the signed area (setup_triangle takes it as given).
+  EarlyFate test(uint32_t i0, uint32_t i1, uint32_t i2, uint32_t& any_out, int64_t& area2) {
+    const uint32_t c0 = outcodes[i0], c1 = outcodes[i1], c2 = outcodes[i2];
+    any_out = c0 | c1 | c2;
+    if (any_out & kVertexInvalid) return ++invalid, EarlyFate::Invalid;
+    if (c0 & c1 & c2 & kOutView) return ++outside, EarlyFate::Outside;
+    if (any_out & kOutClip) return EarlyFate::Clip;
+    // Most rejected triangles are back faces: decided from the snapped vertices before anything
+    // is copied or reserved.
+    const ProjectedVertex &s0 = screen[i0], &s1 = screen[i1], &s2 = screen[i2];
+    area2 = (int64_t(s1.x) - s0.x) * (int64_t(s2.y) - s0.y) - (int64_t(s2.x) - s0.x) * (int64_t(s1.y) - s0.y);
+    if (area2 == 0) return ++degenerate, EarlyFate::Degenerate;
+    if ((cull_back && area2 > 0) || (cull_front && area2 < 0)) return ++backface, EarlyFate::BackFace;
+    return EarlyFate::Setup;
+  }
+
+  void add_to(FrameStats& st) const {
+    st.dropped_invalid += invalid;
+    st.culled_outside += outside;
+    st.dropped_degenerate += degenerate;
+    st.culled_backface += backface;
+  }
+};
+
 struct Emitter {
   const PrimitiveStageParams& p;
   PrimitiveOutput& out;
@@ -65,30 +100,23 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
   ProjectedVertex projected[kMaxClipVertices];
 
   // The loop runs once per triangle and most leave it within a few instructions (back faces,
-  // off-screen): raw pointers and the commonest counters in locals keep that path short. (Over a
-  // banded frame's lists the triangles have passed these tests once already; they pass again.)
+  // off-screen): raw pointers and the counters in locals keep that path short. (Over a banded
+  // frame's lists the triangles have passed these tests once already; they pass again.)
   const uint32_t* indices = mesh.indices.data();
-  const uint32_t* outcodes = vb.outcode.data();
   const ProjectedVertex* screen = vb.screen.data();
   const uint16_t* tri_material = p.material_count > 1 && !mesh.triangle_material.empty() ? mesh.triangle_material.data() : nullptr;
   sp.draw = p.draw_of_material[0];
-  const bool cull_back = sp.cull == CullMode::Back, cull_front = sp.cull == CullMode::Front;
-  uint64_t n_invalid = 0, n_outside = 0, n_degenerate = 0, n_backface = 0;
+  EarlyTests early{vb.outcode.data(), screen, sp.cull == CullMode::Back, sp.cull == CullMode::Front};
   const bool band_zero = p.band.index == 0;
   const uint32_t* listed = p.listed;
 
   for (std::size_t entry = tri_begin; entry < tri_end; ++entry) {
     const std::size_t tri = listed ? (listed[entry] & kListedIndex) : entry;
     const uint32_t i0 = indices[3 * tri], i1 = indices[3 * tri + 1], i2 = indices[3 * tri + 2];
-    const uint32_t c0 = outcodes[i0], c1 = outcodes[i1], c2 = outcodes[i2];
-    if ((c0 | c1 | c2) & kVertexInvalid) {
-      ++n_invalid;
-      continue;
-    }
-    if (c0 & c1 & c2 & kOutView) {
-      ++n_outside;
-      continue;
-    }
+    uint32_t any_out = 0;
+    int64_t area2 = 0;
+    const EarlyFate fate = early.test(i0, i1, i2, any_out, area2);
+    if (fate != EarlyFate::Clip && fate != EarlyFate::Setup) continue;
     if (tri_material) {
       const uint16_t mat = tri_material[tri];
       sp.draw = p.draw_of_material[mat < p.material_count ? mat : 0];
@@ -104,19 +132,8 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
     };
 
     SetupResult result;
-    if (((c0 | c1 | c2) & kOutClip) == 0) {
-      // Most rejected triangles are back faces: decide that from the snapped vertices before
-      // anything is copied or reserved (setup_triangle makes the same test again for the others).
+    if (fate == EarlyFate::Setup) {
       const ProjectedVertex &s0 = screen[i0], &s1 = screen[i1], &s2 = screen[i2];
-      const int64_t area2 = (int64_t(s1.x) - s0.x) * (int64_t(s2.y) - s0.y) - (int64_t(s2.x) - s0.x) * (int64_t(s1.y) - s0.y);
-      if (area2 == 0) {
-        ++n_degenerate;
-        continue;
-      }
-      if ((cull_back && area2 > 0) || (cull_front && area2 < 0)) {
-        ++n_backface;
-        continue;
-      }
       if (listed) em.counted = (listed[entry] & kListedCounted) != 0;
       light_face();
       const SetupInput in{{s0, s1, s2}, {vb.varyings(i0), vb.varyings(i1), vb.varyings(i2)}, area2};
@@ -165,7 +182,7 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
       b.var[k] = vb.varyings(i1)[k];
       c.var[k] = vb.varyings(i2)[k];
     }
-    const int n = clip_triangle(a, b, c, (c0 | c1 | c2) & kOutClip, p.guard, nvar, poly);
+    const int n = clip_triangle(a, b, c, any_out & kOutClip, p.guard, nvar, poly);
     bool projected_ok = true;
     for (int k = 0; k < n; ++k) {
       projected[k] = project_vertex(poly[k].pos, p.setup.viewport, p.setup.perspective);
@@ -186,12 +203,9 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
     else if (any_empty) count(st.dropped_empty);
     else count(st.dropped_degenerate);
   }
-  if (!listed) {  // (a banded frame's cull pass counts these), the same in every band
+  if (!listed) {  // (over a banded frame's lists cull_for_bands has counted these)
     st.triangles_submitted += tri_end - tri_begin;
-    st.dropped_invalid += n_invalid;
-    st.culled_outside += n_outside;
-    st.dropped_degenerate += n_degenerate;
-    st.culled_backface += n_backface;
+    early.add_to(st);
   }
   st.bin_entries += em.bin_stats.entries;
   st.full_tile_entries += em.bin_stats.full_tiles;
@@ -199,44 +213,26 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
 
 void cull_for_bands(const PrimitiveStageParams& p, std::size_t tri_begin, std::size_t tri_end,
                     std::vector<uint32_t>* lists, FrameStats& st) {
-  const Mesh& mesh = *p.mesh;
-  const VertexBuffer& vb = *p.vertices;
-  const uint32_t* indices = mesh.indices.data();
-  const uint32_t* outcodes = vb.outcode.data();
-  const ProjectedVertex* screen = vb.screen.data();
-  const bool cull_back = p.setup.cull == CullMode::Back, cull_front = p.setup.cull == CullMode::Front;
+  const uint32_t* indices = p.mesh->indices.data();
+  const ProjectedVertex* screen = p.vertices->screen.data();
+  EarlyTests early{p.vertices->outcode.data(), screen, p.setup.cull == CullMode::Back, p.setup.cull == CullMode::Front};
   const int height = p.setup.viewport.height, shift = p.grid->shift;
   const int bands = p.band.count;
-  uint64_t n_invalid = 0, n_outside = 0, n_degenerate = 0, n_backface = 0;
   for (std::size_t tri = tri_begin; tri < tri_end; ++tri) {
     const uint32_t i0 = indices[3 * tri], i1 = indices[3 * tri + 1], i2 = indices[3 * tri + 2];
-    const uint32_t c0 = outcodes[i0], c1 = outcodes[i1], c2 = outcodes[i2];
     const uint32_t index = static_cast<uint32_t>(tri);
-    if ((c0 | c1 | c2) & kVertexInvalid) {
-      ++n_invalid;
-      continue;
-    }
-    if (c0 & c1 & c2 & kOutView) {
-      ++n_outside;
-      continue;
-    }
-    if ((c0 | c1 | c2) & kOutClip) {  // every band clips it (band 0 counts it)
+    uint32_t any_out = 0;
+    int64_t area2 = 0;
+    const EarlyFate fate = early.test(i0, i1, i2, any_out, area2);
+    if (fate == EarlyFate::Clip) {  // every band clips it (band 0 counts it)
       for (int b = 0; b < bands; ++b) lists[b].push_back(index | (b == 0 ? kListedCounted : 0u));
       continue;
     }
-    const ProjectedVertex &s0 = screen[i0], &s1 = screen[i1], &s2 = screen[i2];
-    const int64_t area2 = (int64_t(s1.x) - s0.x) * (int64_t(s2.y) - s0.y) - (int64_t(s2.x) - s0.x) * (int64_t(s1.y) - s0.y);
-    if (area2 == 0) {
-      ++n_degenerate;
-      continue;
-    }
-    if ((cull_back && area2 > 0) || (cull_front && area2 < 0)) {
-      ++n_backface;
-      continue;
-    }
+    if (fate != EarlyFate::Setup) continue;
     // The tile rows of the pixel rows [row0, row1) setup will give the triangle (its bounding box
     // clamped to the frame). The band of the first counts it; when the rows are empty it comes out
     // of setup empty, counted there.
+    const ProjectedVertex &s0 = screen[i0], &s1 = screen[i1], &s2 = screen[i2];
     const int64_t min_y = std::min({s0.y, s1.y, s2.y}), max_y = std::max({s0.y, s1.y, s2.y});
     const int row0 = std::max(first_centre_at_or_after(min_y), 0), row1 = std::min(first_centre_at_or_after(max_y), height);
     const int tr0 = std::min(row0, height - 1) >> shift, tr1 = row0 < row1 ? (row1 - 1) >> shift : tr0;
@@ -244,10 +240,7 @@ void cull_for_bands(const PrimitiveStageParams& p, std::size_t tri_begin, std::s
     for (int r = tr0 + 1; r <= tr1 && r < tr0 + bands; ++r) lists[p.band.band_of(r)].push_back(index);
   }
   st.triangles_submitted += tri_end - tri_begin;
-  st.dropped_invalid += n_invalid;
-  st.culled_outside += n_outside;
-  st.dropped_degenerate += n_degenerate;
-  st.culled_backface += n_backface;
+  early.add_to(st);
 }
 
 }  // namespace tr
