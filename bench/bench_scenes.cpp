@@ -1,7 +1,8 @@
 // The canonical scenes (SCENES.md) frame by frame, a raster-only fill-rate sweep, per-stage timings
 // and the console presenter on the real spot-console frames. Families (for --benchmark_filter):
 //   Scene/<scene>/<backend>/threads:<n>   whole frames, the model turning one degree per iteration
-//   Fillrate/<backend>/px:<area>          raster only, right triangles of that many pixels
+//   Fillrate/<backend>/px:<area>          raster only, right triangles of that many pixels, unlit
+//   FillrateShaded/<backend>/px:<area>    the same, textured and Phong-lit
 //   Stage/vertex/<model>/<sse2|avx2>, Stage/setup_bin/<model>[/band:0of2], Stage/raster/<model>/<backend>
 //   Present/spot-console/...              ConsolePresenter::encode on rendered frames
 // Models and textures are loaded once (a static SceneBuilder) outside every timed region.
@@ -32,6 +33,7 @@
 #include "present/console_presenter.h"
 #include "renderer.h"
 #include "scene/canonical_scenes.h"
+#include "scene/texture.h"
 
 namespace tr {
 namespace {
@@ -120,29 +122,57 @@ void raster_benchmark(benchmark::State& state, PreparedFrame& frame, Backend bac
 // ---------------------------------------------------------------------------------------------
 // Fillrate/<backend>/px:<area>: right triangles with legs sqrt(2 * area) at random positions in a
 // 1024 x 1024 frame (about 4 Mpixels per frame), random depth per triangle, unlit untextured.
+// FillrateShaded/<backend>/px:<area>: the same triangles as the canonical scenes shade them: Phong
+// with the canonical light, the SCENES.md checker texture (nearest), perspective-correct uv.
 // The timed frame includes each tile's clear, as a real frame does.
 
 constexpr int kFillSize = 1024;
 
-PreparedFrame& fill_frame(int area) {
-  static std::map<int, std::unique_ptr<PreparedFrame>> frames;
-  auto& f = frames[area];
+void fill_canonical_lighting(DrawState& ds) {
+  const glm::vec3 d = glm::normalize(glm::vec3(1.0f));
+  for (int c = 0; c < 3; ++c) {
+    ds.ambient[c] = 0.2f;
+    ds.dir[0][c] = d[c];
+    ds.dir_scale[0][c] = 0.8f;
+  }
+  ds.dir_count = 1;
+}
+
+PreparedFrame& fill_frame(int area, bool shaded) {
+  static std::map<std::pair<int, bool>, std::unique_ptr<PreparedFrame>> frames;
+  auto& f = frames[{area, shaded}];
   if (f) return *f;
   f = std::make_unique<PreparedFrame>();
   f->grid = TileGrid(kFillSize, kFillSize, 64);
   f->fb.resize(kFillSize, kFillSize);
+  static const Texture checker = make_checker_texture();
   DrawState ds;
-  ds.mode = ShadingMode::Unlit;
   ds.perspective = true;
-  ds.base_packed = pack_rgba(200, 180, 150);
+  int varyings = 0;
+  if (shaded) {
+    ds.mode = ShadingMode::Phong;
+    fill_canonical_lighting(ds);
+    ds.textured = true;
+    ds.texels = checker.texels.data();
+    ds.tex_w = checker.width;
+    ds.tex_h = checker.height;
+    ds.tex_wf = static_cast<float>(ds.tex_w);
+    ds.tex_hf = static_cast<float>(ds.tex_h);
+    ds.uv_plane = 0;
+    ds.normal_plane = 2;
+    ds.plane_count = varyings = 5;  // u, v, nx, ny, nz
+  } else {
+    ds.mode = ShadingMode::Unlit;
+    ds.base_packed = pack_rgba(200, 180, 150);
+  }
   f->draws.push_back(ds);
   const double leg = std::sqrt(2.0 * area);
   const int32_t leg_fx = static_cast<int32_t>(std::lround(leg * kSubpixelOne));
   const int count = std::max(2000, 4'000'000 / area);
   std::mt19937 rng(area);
   std::uniform_int_distribution<int32_t> pos(0, (kFillSize - static_cast<int>(std::ceil(leg)) - 1) * kSubpixelOne);
-  std::uniform_real_distribution<float> depth(0.1f, 1.0f);
-  const uint32_t bytes = screen_triangle_bytes(0);
+  std::uniform_real_distribution<float> depth(0.1f, 1.0f), tilt(-0.5f, 0.5f);
+  const uint32_t bytes = screen_triangle_bytes(varyings);
   f->bins.reset(f->grid.count());
   BinStats bs;
   for (int i = 0; i < count; ++i) {
@@ -153,10 +183,20 @@ PreparedFrame& fill_frame(int area) {
     in.v[0] = {x, y, z, z};
     in.v[1] = {x, y + leg_fx, z, z};
     in.v[2] = {x + leg_fx, y, z, z};
-    in.var[0] = in.var[1] = in.var[2] = nullptr;
+    // uv: the texture's 256 texels over 256 pixels; normals tilted differently at each corner.
+    float var[3][5];
+    for (int k = 0; k < 3; ++k) {
+      var[k][0] = static_cast<float>(in.v[k].x) / (256.0f * kSubpixelOne);
+      var[k][1] = static_cast<float>(in.v[k].y) / (256.0f * kSubpixelOne);
+      var[k][2] = tilt(rng);
+      var[k][3] = tilt(rng);
+      var[k][4] = 1.0f;
+      in.var[k] = shaded ? var[k] : nullptr;
+    }
     SetupParams sp;
     sp.viewport = {kFillSize, kFillSize};
     sp.cull = CullMode::None;
+    sp.varying_count = varyings;
     ScreenTriangle* t = f->bins.reserve(bytes);
     if (setup_triangle(in, sp, t) != SetupResult::Ok) continue;
     f->bins.bin(*t, f->bins.commit(bytes), f->grid, bs);
@@ -166,7 +206,9 @@ PreparedFrame& fill_frame(int area) {
   return *f;
 }
 
-void fillrate(benchmark::State& state, Backend backend, int area) { raster_benchmark(state, fill_frame(area), backend); }
+void fillrate(benchmark::State& state, Backend backend, int area, bool shaded) {
+  raster_benchmark(state, fill_frame(area, shaded), backend);
+}
 
 // ---------------------------------------------------------------------------------------------
 // Stage/...: one model at 1920 x 1080, frame 17, Phong, canonical lights, one thread.
@@ -180,16 +222,6 @@ struct StageSetup {
   uint16_t draw_of_material[1] = {0};
   PreparedFrame frame;
 };
-
-void fill_canonical_lighting(DrawState& ds) {
-  const glm::vec3 d = glm::normalize(glm::vec3(1.0f));
-  for (int c = 0; c < 3; ++c) {
-    ds.ambient[c] = 0.2f;
-    ds.dir[0][c] = d[c];
-    ds.dir_scale[0][c] = 0.8f;
-  }
-  ds.dir_count = 1;
-}
 
 StageSetup& stage(const std::string& scene_name) {
   static std::map<std::string, std::unique_ptr<StageSetup>> stages;
@@ -405,9 +437,11 @@ const bool registered = [] {
   }
   for (Backend b : backends) {
     for (int area : {10, 25, 50, 100, 250, 500}) {
-      benchmark::RegisterBenchmark((std::string("Fillrate/") + backend_name(b) + "/px:" + std::to_string(area)).c_str(),
-                                   fillrate, b, area)
-          ->Unit(benchmark::kMillisecond);
+      for (const bool shaded : {false, true}) {
+        benchmark::RegisterBenchmark((std::string(shaded ? "FillrateShaded/" : "Fillrate/") + backend_name(b) + "/px:" + std::to_string(area)).c_str(),
+                                     fillrate, b, area, shaded)
+            ->Unit(benchmark::kMillisecond);
+      }
     }
   }
   for (const char* scene : {"bunny-1080p", "sphere-1m"}) {

@@ -7,7 +7,7 @@ median of the runs). Then, for whichever families the file holds:
   Scaling/triangles  ms per frame and ns per triangle against the triangle count, per backend and
                      thread count, the local growth exponent and notes where growth is not linear
   Scaling/pixels     the same against the frame size (ns per pixel)
-  Fillrate/          covered Gpixels/s per triangle size and backend
+  Fillrate/          covered Gpixels/s per triangle size and backend (FillrateShaded/ too)
   Stage/             per-stage time and throughput
   Present/           encoded bytes per frame against the naive encoder
 Every value is the median over the repetitions, as above.
@@ -238,13 +238,13 @@ def print_scaling(data, family, unit_name, size_of, size_label):
     return True
 
 
-def print_fillrate(data):
-    med = median_fields(data, re.compile(r"^Fillrate/([^/]+)/px:(\d+)$"))
+def print_fillrate(data, family="Fillrate", what="unlit right triangles"):
+    med = median_fields(data, re.compile(r"^" + family + r"/([^/]+)/px:(\d+)$"))
     if not med:
         return False
     backends = sorted({k[0] for k in med}, key=backend_rank)
     areas = sorted({int(k[1]) for k in med})
-    print("### Fillrate (raster only, 1024x1024, unlit right triangles)\n")
+    print(f"### {family} (raster only, 1024x1024, {what})\n")
     print("Covered Gpixels/s (Mtris/s), one thread:\n")
     rows = []
     for a in areas:
@@ -309,6 +309,7 @@ def print_other_families(data, scene_only=False):
     any_ |= print_scaling(data, "triangles", "triangle", tri_size, lambda s: f"{int(s):,}")
     any_ |= print_scaling(data, "pixels", "pixel", px_size, lambda s: f"{s} ({px_size(s):,})")
     any_ |= print_fillrate(data)
+    any_ |= print_fillrate(data, "FillrateShaded", "right triangles, Phong, checker texture")
     any_ |= print_stage(data)
     any_ |= print_present(data)
     return any_
