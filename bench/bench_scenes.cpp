@@ -184,14 +184,17 @@ PreparedFrame& fill_frame(int area, bool shaded) {
     in.v[1] = {x, y + leg_fx, z, z};
     in.v[2] = {x + leg_fx, y, z, z};
     // uv: the texture's 256 texels over 256 pixels; normals tilted differently at each corner.
+    // (The unlit sweep draws nothing more from the generator, so its triangles stay as they were.)
     float var[3][5];
     for (int k = 0; k < 3; ++k) {
+      in.var[k] = nullptr;
+      if (!shaded) continue;
       var[k][0] = static_cast<float>(in.v[k].x) / (256.0f * kSubpixelOne);
       var[k][1] = static_cast<float>(in.v[k].y) / (256.0f * kSubpixelOne);
       var[k][2] = tilt(rng);
       var[k][3] = tilt(rng);
       var[k][4] = 1.0f;
-      in.var[k] = shaded ? var[k] : nullptr;
+      in.var[k] = var[k];
     }
     SetupParams sp;
     sp.viewport = {kFillSize, kFillSize};
