@@ -27,7 +27,13 @@ struct EarlyTests {
   bool cull_back, cull_front;
   uint64_t invalid = 0, outside = 0, degenerate = 0, backface = 0;  // the rejected, counted
 
-  // For Setup, `area2` is the signed area (setup_triangle takes it as given).
+  // Twice the signed area of the snapped triangle (setup_triangle takes it as given).
+  int64_t area2(uint32_t i0, uint32_t i1, uint32_t i2) const {
+    const ProjectedVertex &s0 = screen[i0], &s1 = screen[i1], &s2 = screen[i2];
+    return (int64_t(s1.x) - s0.x) * (int64_t(s2.y) - s0.y) - (int64_t(s2.x) - s0.x) * (int64_t(s1.y) - s0.y);
+  }
+
+  // For Setup, `area2` is the signed area.
   EarlyFate test(uint32_t i0, uint32_t i1, uint32_t i2, uint32_t& any_out, int64_t& area2) {
     const uint32_t c0 = outcodes[i0], c1 = outcodes[i1], c2 = outcodes[i2];
     any_out = c0 | c1 | c2;
@@ -36,8 +42,7 @@ struct EarlyTests {
     if (any_out & kOutClip) return EarlyFate::Clip;
     // Most rejected triangles are back faces: decided from the snapped vertices before anything
     // is copied or reserved.
-    const ProjectedVertex &s0 = screen[i0], &s1 = screen[i1], &s2 = screen[i2];
-    area2 = (int64_t(s1.x) - s0.x) * (int64_t(s2.y) - s0.y) - (int64_t(s2.x) - s0.x) * (int64_t(s1.y) - s0.y);
+    area2 = this->area2(i0, i1, i2);
     if (area2 == 0) return ++degenerate, EarlyFate::Degenerate;
     if ((cull_back && area2 > 0) || (cull_front && area2 < 0)) return ++backface, EarlyFate::BackFace;
     return EarlyFate::Setup;
@@ -100,8 +105,8 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
   ProjectedVertex projected[kMaxClipVertices];
 
   // The loop runs once per triangle and most leave it within a few instructions (back faces,
-  // off-screen): raw pointers and the counters in locals keep that path short. (Over a banded
-  // frame's lists the triangles have passed these tests once already; they pass again.)
+  // off-screen): raw pointers and the counters in locals keep that path short. (A banded frame's
+  // lists hold triangles that have passed these tests, each marked for setup or for clipping.)
   const uint32_t* indices = mesh.indices.data();
   const ProjectedVertex* screen = vb.screen.data();
   const uint16_t* tri_material = p.material_count > 1 && !mesh.triangle_material.empty() ? mesh.triangle_material.data() : nullptr;
@@ -115,8 +120,17 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
     const uint32_t i0 = indices[3 * tri], i1 = indices[3 * tri + 1], i2 = indices[3 * tri + 2];
     uint32_t any_out = 0;
     int64_t area2 = 0;
-    const EarlyFate fate = early.test(i0, i1, i2, any_out, area2);
-    if (fate != EarlyFate::Clip && fate != EarlyFate::Setup) continue;
+    EarlyFate fate;
+    if (!listed) {
+      fate = early.test(i0, i1, i2, any_out, area2);
+      if (fate != EarlyFate::Clip && fate != EarlyFate::Setup) continue;
+    } else if (listed[entry] & kListedClip) {
+      fate = EarlyFate::Clip;
+      any_out = vb.outcode[i0] | vb.outcode[i1] | vb.outcode[i2];
+    } else {
+      fate = EarlyFate::Setup;
+      area2 = early.area2(i0, i1, i2);
+    }
     if (tri_material) {
       const uint16_t mat = tri_material[tri];
       sp.draw = p.draw_of_material[mat < p.material_count ? mat : 0];
@@ -225,7 +239,7 @@ void cull_for_bands(const PrimitiveStageParams& p, std::size_t tri_begin, std::s
     int64_t area2 = 0;
     const EarlyFate fate = early.test(i0, i1, i2, any_out, area2);
     if (fate == EarlyFate::Clip) {  // every band clips it (band 0 counts it)
-      for (int b = 0; b < bands; ++b) lists[b].push_back(index | (b == 0 ? kListedCounted : 0u));
+      for (int b = 0; b < bands; ++b) lists[b].push_back(index | kListedClip | (b == 0 ? kListedCounted : 0u));
       continue;
     }
     if (fate != EarlyFate::Setup) continue;

@@ -34,17 +34,19 @@ struct PrimitiveStageParams {
   // exactly one band, so the bands' statistics add up to those of an unbanded frame.
   TileBand band;
   // When set, the stage runs over the entries listed[tri_begin, tri_end) of cull_for_bands
-  // (triangle index | kListedCounted) instead of the triangles [tri_begin, tri_end).
+  // (triangle index | flags) instead of the triangles [tri_begin, tri_end), without repeating
+  // the tests cull_for_bands made.
   const uint32_t* listed = nullptr;
 };
 
 inline constexpr uint32_t kListedCounted = 1u << 31;  // this band counts the triangle's outcome
-inline constexpr uint32_t kListedIndex = kListedCounted - 1;
+inline constexpr uint32_t kListedClip = 1u << 30;     // the triangle is to be clipped
+inline constexpr uint32_t kListedIndex = kListedClip - 1;
 
-// The cull pass of a banded frame over triangles [tri_begin, tri_end) (fewer than 2^31): appends
+// The cull pass of a banded frame over triangles [tri_begin, tri_end) (fewer than 2^30): appends
 // each triangle that goes on to setup to lists[b] of every band b of p.band.count whose tile rows
 // its pixel rows reach, flagged kListedCounted for the band of its first row, and each triangle to
-// be clipped to every list (band 0 counts it). Counts in `stats` the outcomes it decides:
+// be clipped to every list, flagged kListedClip (band 0 counts it). Counts in `stats` the outcomes it decides:
 // submitted, invalid, outside, degenerate and back-facing triangles.
 void cull_for_bands(const PrimitiveStageParams& p, std::size_t tri_begin, std::size_t tri_end,
                     std::vector<uint32_t>* lists, FrameStats& stats);
