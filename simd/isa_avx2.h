@@ -43,6 +43,13 @@ static inline vm m_gt_f(vf a, vf b) { return _mm256_castps_si256(_mm256_cmp_ps(a
 static inline vm m_ge_i(vi a, vi b) { return _mm256_xor_si256(_mm256_cmpgt_epi32(b, a), _mm256_set1_epi32(-1)); }
 static inline vm m_lt_i(vi a, vi b) { return _mm256_cmpgt_epi32(b, a); }
 static inline vm m_and(vm a, vm b) { return _mm256_and_si256(a, b); }
+static inline vm m_andnot(vm a, vm b) { return _mm256_andnot_si256(a, b); }  // b and not a
+static inline vm m_eq_i(vi a, vi b) { return _mm256_cmpeq_epi32(a, b); }
+static inline unsigned m_bits(vm a) { return static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(a))); }
+// Lane i gets lane i - 1 of a, lane 0 gets 0.
+static inline vi vi_lane_up(vi a) {
+  return _mm256_blend_epi32(_mm256_permutevar8x32_epi32(a, _mm256_setr_epi32(0, 0, 1, 2, 3, 4, 5, 6)), _mm256_setzero_si256(), 1);
+}
 static inline bool m_any(vm a) { return !_mm256_testz_si256(a, a); }
 static inline int m_count(vm a) { return __builtin_popcount(static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(a)))); }
 static inline vf blend_f(vm m, vf old_value, vf new_value) { return _mm256_blendv_ps(old_value, new_value, _mm256_castsi256_ps(m)); }

@@ -44,6 +44,11 @@ static inline vm m_gt_f(vf a, vf b) { return _mm512_cmp_ps_mask(a, b, _CMP_GT_OQ
 static inline vm m_ge_i(vi a, vi b) { return _mm512_cmpge_epi32_mask(a, b); }
 static inline vm m_lt_i(vi a, vi b) { return _mm512_cmplt_epi32_mask(a, b); }
 static inline vm m_and(vm a, vm b) { return static_cast<vm>(a & b); }
+static inline vm m_andnot(vm a, vm b) { return static_cast<vm>(~a & b); }  // b and not a
+static inline vm m_eq_i(vi a, vi b) { return _mm512_cmpeq_epi32_mask(a, b); }
+static inline unsigned m_bits(vm a) { return static_cast<unsigned>(a); }
+// Lane i gets lane i - 1 of a, lane 0 gets 0.
+static inline vi vi_lane_up(vi a) { return _mm512_alignr_epi32(a, _mm512_setzero_si512(), 15); }
 static inline bool m_any(vm a) { return a != 0; }
 static inline int m_count(vm a) { return __builtin_popcount(static_cast<unsigned>(a)); }
 static inline vf blend_f(vm m, vf old_value, vf new_value) { return _mm512_mask_blend_ps(m, old_value, new_value); }

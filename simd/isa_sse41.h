@@ -43,6 +43,11 @@ static inline vm m_gt_f(vf a, vf b) { return _mm_castps_si128(_mm_cmpgt_ps(a, b)
 static inline vm m_ge_i(vi a, vi b) { return _mm_xor_si128(_mm_cmpgt_epi32(b, a), _mm_set1_epi32(-1)); }
 static inline vm m_lt_i(vi a, vi b) { return _mm_cmpgt_epi32(b, a); }
 static inline vm m_and(vm a, vm b) { return _mm_and_si128(a, b); }
+static inline vm m_andnot(vm a, vm b) { return _mm_andnot_si128(a, b); }  // b and not a
+static inline vm m_eq_i(vi a, vi b) { return _mm_cmpeq_epi32(a, b); }
+static inline unsigned m_bits(vm a) { return static_cast<unsigned>(_mm_movemask_ps(_mm_castsi128_ps(a))); }
+// Lane i gets lane i - 1 of a, lane 0 gets 0.
+static inline vi vi_lane_up(vi a) { return _mm_slli_si128(a, 4); }
 static inline bool m_any(vm a) { return _mm_movemask_ps(_mm_castsi128_ps(a)) != 0; }
 static inline int m_count(vm a) { return __builtin_popcount(static_cast<unsigned>(_mm_movemask_ps(_mm_castsi128_ps(a)))); }
 static inline vf blend_f(vm m, vf old_value, vf new_value) { return _mm_blendv_ps(old_value, new_value, _mm_castsi128_ps(m)); }

@@ -122,19 +122,20 @@ template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 struct Fragments {
   // What shading reads of a fragment besides its draw, in this order: u and v (textured), then the
   // lighting factor (Flat, Gouraud) or the normal and, with point lights, the world position
-  // (Phong). A deferred tile keeps these per pixel until it shades (see raster_tile).
+  // (Phong).
   static constexpr int kTex = Tex != TexFilter::None ? 2 : 0;
   static constexpr int kLit = Mode == ShadingMode::Flat || Mode == ShadingMode::Gouraud ? 3
                               : Mode == ShadingMode::Phong                               ? (PointLights ? 6 : 3)
                                                                                          : 0;
-  static constexpr int kStored = kTex + kLit;
+  static constexpr int kStored = kTex + kLit > 0 ? kTex + kLit : 1;
   static_assert(kStored <= kDeferredValues);
 
-  // The values of kLanes fragments; rows[i] holds plane i's row term (c + dy * fy) for each lane.
-  static inline void interpolate(const DrawState& ds, const Plane* pl, const vf* rows, vf fx, vf z, vf* out) {
-    const vf recip = Perspective ? vf_div(vf_set1(1.0f), z) : vf_set1(1.0f);
+  // The values of kLanes fragments. row(i) gives plane i's row term (c + dy * fy) for each lane;
+  // recip is 1 / z (perspective) and unused otherwise.
+  template <class Row>
+  static inline void interpolate(const DrawState& ds, const Plane* pl, const Row& row, vf fx, vf recip, vf* out) {
     auto attr = [&](int i) {
-      const vf a = vf_add(rows[i], vf_mul(vf_set1(pl[i].dx), fx));
+      const vf a = vf_add(row(i), vf_mul(vf_set1(pl[i].dx), fx));
       return Perspective ? vf_mul(a, recip) : a;
     };
     if constexpr (kTex > 0) {
@@ -151,12 +152,14 @@ struct Fragments {
       for (int c = 0; c < 3; ++c) k[c] = attr(ds.light_plane + c);
     } else if constexpr (Mode == ShadingMode::Phong) {
       const int np = ds.normal_plane;
-      for (int c = 0; c < 3; ++c) k[c] = vf_add(rows[np + c], vf_mul(vf_set1(pl[np + c].dx), fx));
+      for (int c = 0; c < 3; ++c) k[c] = vf_add(row(np + c), vf_mul(vf_set1(pl[np + c].dx), fx));
       if constexpr (PointLights) {
         for (int c = 0; c < 3; ++c) k[3 + c] = attr(ds.world_plane + c);
       }
     }
   }
+
+  static inline vf recip_of(vf z) { return Perspective ? vf_div(vf_set1(1.0f), z) : vf_set1(1.0f); }
 
   // Colours of kLanes fragments from their interpolated values.
   static inline vi shade_values(const DrawState& ds, const vf* in, vm active) {
@@ -189,38 +192,33 @@ struct Fragments {
     const vi r = channel_byte(base[0], k[0]), g = channel_byte(base[1], k[1]), b = channel_byte(base[2], k[2]);
     return vi_or(vi_or(r, vi_sll<8>(g)), vi_or(vi_sll<16>(b), opaque));
   }
-
-  static inline vi shade(const DrawState& ds, const Plane* pl, const vf* rows, vf fx, vf z, vm active) {
-    vf values[kStored > 0 ? kStored : 1];
-    interpolate(ds, pl, rows, fx, z, values);
-    return shade_values(ds, values, active);
-  }
 };
 
-// A deferred tile's fragments (TileWork::scratch): plane k of kDeferredValues holds value k of each
-// pixel's latest fragment, kDeferredTile floats per row; then one mark per pixel, 1.0f while a
-// fragment waits to be shaded (all zero between tiles).
-static inline float* deferred_plane(float* scratch, int k) { return scratch + static_cast<std::size_t>(k) * kDeferredTile * kDeferredTile; }
-static inline float* deferred_marks(float* scratch) { return deferred_plane(scratch, kDeferredValues); }
+// Whether triangle t takes the block path: its other vertices lie within `ext` fixed-point units of
+// v0 (ext at most kSmallExtent), and it does not cover the whole tile.
+static inline bool takes_blocks(const ScreenTriangle& t, bool full_tile, int32_t ext) {
+  return !full_tile && t.x[0] - ext <= t.x[1] && t.x[1] <= t.x[0] + ext && t.x[0] - ext <= t.x[2] &&
+         t.x[2] <= t.x[0] + ext && t.y[1] - t.y[0] <= ext && t.y[2] - t.y[0] <= ext;
+}
 
-template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
-void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTarget& rt, const TileRect& rect,
-                   bool full_tile, RasterCounters& counters, float* deferred) {
-  using F = Fragments<Mode, Tex, Perspective, PointLights>;
+// The fragments of triangle t inside rect that pass the early depth test, a vector at a time:
+// coverage, the depth test and the depth write (and the overdraw count), for both ways of walking a
+// triangle. What becomes of the passing fragments is `out`'s:
+//   out.block_row(fy)                     before the first fragments of a row of blocks (fy per lane)
+//   out.block(bx, by, fx, z, pass)        a kBlockW x kBlockH block at pixel (bx, by)
+//   out.span_row(fy)                      before the first fragments of a span (fy of its row)
+//   out.span(y, gx, fx, z, pass)          kLanes pixels of row y from the aligned x = gx
+// Blocks are for the triangles that takes_blocks(), spans for the others.
+template <class Out>
+void walk_triangle(const ScreenTriangle& t, const RasterTarget& rt, const TileRect& rect, bool full_tile, bool small,
+                   RasterCounters& counters, Out& out) {
   const int y_begin = imax(t.by0, rect.y0), y_end = imin(t.by1, rect.y1);
   const int x_lo = imax(t.bx0, rect.x0), x_hi = imin(t.bx1, rect.x1);
   if (y_begin >= y_end || x_lo >= x_hi) return;
-  const Plane* pl = reinterpret_cast<const Plane*>(&t + 1);
-  const int np = t.plane_count;
   const vi lanes = vi_lanes();
   const vf dz = vf_set1(t.depth.dx);
-  vf rows[kMaxAttributePlanes];
-  vf zrow;
   uint64_t covered = 0, shaded = 0;
 
-  constexpr int32_t ext = kSmallExtentFor<Mode, Tex>;
-  const bool small = !full_tile && t.x[0] - ext <= t.x[1] && t.x[1] <= t.x[0] + ext && t.x[0] - ext <= t.x[2] &&
-                     t.x[2] <= t.x[0] + ext && t.y[1] - t.y[0] <= ext && t.y[2] - t.y[0] <= ext;
   if (small) {
     // Small triangles: blocks of kBlockW x kBlockH pixels (4 x 4 with 16 lanes), so a triangle of a
     // few pixels fills lanes instead of leaving most of a 16-pixel row group empty. Coverage per
@@ -251,7 +249,8 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
       const vi y = vi_add(vi_set1(by), ldy);
       const vm rows_in = m_and(m_ge_i(y, vy_lo), m_lt_i(y, vy_hi));
       const vf fy = vf_add(vf_from_vi(vi_sub(y, vi_set1(t.by0))), vf_set1(0.5f));
-      bool planes_ready = false;
+      bool row_ready = false;
+      vf zrow = vf_set1(0.0f);
       for (int bx = first_bx; bx < x_hi; bx += kBlockW) {
         const vi x = vi_add(vi_set1(bx), ldx);
         vm inside = m_and(rows_in, m_and(m_ge_i(x, vx_lo), m_lt_i(x, vx_hi)));
@@ -260,10 +259,10 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
           inside = m_and(inside, m_ge_i(ev, vi_set1(0)));
         }
         if (!m_any(inside)) continue;
-        if (!planes_ready) {  // the row terms c + dy * fy, per lane (lanes sit on different rows)
+        if (!row_ready) {  // the row terms c + dy * fy, per lane (lanes sit on different rows)
           zrow = vf_add(vf_set1(t.depth.c), vf_mul(vf_set1(t.depth.dy), fy));
-          for (int i = 0; i < np; ++i) rows[i] = vf_add(vf_set1(pl[i].c), vf_mul(vf_set1(pl[i].dy), fy));
-          planes_ready = true;
+          out.block_row(fy);
+          row_ready = true;
         }
         covered += static_cast<uint64_t>(m_count(inside));
         const std::size_t at = static_cast<std::size_t>(by) * rt.stride + bx;
@@ -275,16 +274,7 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
         if (!m_any(pass)) continue;
         store_block_f(rt.depth + at, stride, blend_f(pass, old_z, z));
         shaded += static_cast<uint64_t>(m_count(pass));
-        if (deferred) {
-          vf values[F::kStored > 0 ? F::kStored : 1];
-          F::interpolate(ds, pl, rows, fx, z, values);
-          const std::size_t local = static_cast<std::size_t>(by - rect.y0) * kDeferredTile + (bx - rect.x0);
-          for (int k = 0; k < F::kStored; ++k) store_block_f_masked(deferred_plane(deferred, k) + local, kDeferredTile, pass, values[k]);
-          store_block_f_masked(deferred_marks(deferred) + local, kDeferredTile, pass, vf_set1(1.0f));
-          continue;
-        }
-        const vi c = F::shade(ds, pl, rows, fx, z, pass);
-        store_block_i(rt.color + at, stride, blend_i(pass, load_block_i(rt.color + at, stride), c));
+        out.block(bx, by, fx, z, pass);
       }
     }
   } else {
@@ -300,9 +290,8 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
         if (xb >= xe) continue;
       }
       const float fy = static_cast<float>(y - t.by0) + 0.5f;
-      zrow = vf_set1(t.depth.c + t.depth.dy * fy);
-      for (int i = 0; i < np; ++i) rows[i] = vf_set1(pl[i].c + pl[i].dy * fy);
-      uint32_t* color = rt.color + static_cast<std::size_t>(y) * rt.stride;
+      const vf zrow = vf_set1(t.depth.c + t.depth.dy * fy);
+      out.span_row(fy);
       float* depth = rt.depth + static_cast<std::size_t>(y) * rt.stride;
       uint32_t* overdraw = rt.overdraw ? rt.overdraw + static_cast<std::size_t>(y) * rt.stride : nullptr;
       covered += static_cast<uint64_t>(xe - xb);
@@ -318,16 +307,7 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
         if (!m_any(pass)) continue;
         store_f(depth + gx, blend_f(pass, old_z, z));
         shaded += static_cast<uint64_t>(m_count(pass));
-        if (deferred) {
-          vf values[F::kStored > 0 ? F::kStored : 1];
-          F::interpolate(ds, pl, rows, fx, z, values);
-          const std::size_t local = static_cast<std::size_t>(y - rect.y0) * kDeferredTile + (gx - rect.x0);
-          for (int k = 0; k < F::kStored; ++k) store_f_masked(deferred_plane(deferred, k) + local, pass, values[k]);
-          store_f_masked(deferred_marks(deferred) + local, pass, vf_set1(1.0f));
-          continue;
-        }
-        const vi c = F::shade(ds, pl, rows, fx, z, pass);
-        store_i(color + gx, blend_i(pass, load_i(color + gx), c));
+        out.span(y, gx, fx, z, pass);
       }
     }
   }
@@ -335,41 +315,220 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
   counters.pixels_shaded += shaded;
 }
 
+// The row terms (c + dy * fy) of a triangle's attribute planes, for the sinks that interpolate as
+// the fragments pass.
+template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
+struct RowTerms {
+  using F = Fragments<Mode, Tex, Perspective, PointLights>;
+  const DrawState& ds;
+  const Plane* pl;
+  int np;
+  vf rows[kMaxAttributePlanes];  // (not zeroed: a rep stos per small triangle measured 9% of sphere's raster)
+
+  RowTerms(const DrawState& d, const ScreenTriangle& t) : ds(d), pl(reinterpret_cast<const Plane*>(&t + 1)), np(t.plane_count) {}
+  void block_row(vf fy) {  // lanes on different rows
+    for (int i = 0; i < np; ++i) rows[i] = vf_add(vf_set1(pl[i].c), vf_mul(vf_set1(pl[i].dy), fy));
+  }
+  void span_row(float fy) {
+    for (int i = 0; i < np; ++i) rows[i] = vf_set1(pl[i].c + pl[i].dy * fy);
+  }
+  void values(vf fx, vf z, vf* out) const {
+    F::interpolate(ds, pl, [this](int i) { return rows[i]; }, fx, F::recip_of(z), out);
+  }
+};
+
+// Shading as the fragments pass: the colour of every passing fragment is computed and written.
+template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
+struct ShadeNow : RowTerms<Mode, Tex, Perspective, PointLights> {
+  using F = Fragments<Mode, Tex, Perspective, PointLights>;
+  const RasterTarget& rt;
+
+  ShadeNow(const DrawState& d, const ScreenTriangle& t, const RasterTarget& r) : RowTerms<Mode, Tex, Perspective, PointLights>(d, t), rt(r) {}
+  vi shade(vf fx, vf z, vm pass) const {
+    vf v[F::kStored];
+    this->values(fx, z, v);
+    return F::shade_values(this->ds, v, pass);
+  }
+  void block(int bx, int by, vf fx, vf z, vm pass) {
+    uint32_t* color = rt.color + static_cast<std::size_t>(by) * rt.stride + bx;
+    const vi c = shade(fx, z, pass);
+    store_block_i(color, rt.stride, blend_i(pass, load_block_i(color, rt.stride), c));
+  }
+  void span(int y, int gx, vf fx, vf z, vm pass) {
+    uint32_t* color = rt.color + static_cast<std::size_t>(y) * rt.stride + gx;
+    const vi c = shade(fx, z, pass);
+    store_i(color, blend_i(pass, load_i(color), c));
+  }
+};
+
+// A deferred tile (TileWork::scratch, see raster.h), what its pixels' waiting fragments left: per
+// pixel a word, 0 when no fragment waits, kValuesLeft when the fragment left its interpolated values
+// in the value planes, and n >= kFirstNumber when it left only the number of its triangle,
+// triangles[n - kFirstNumber].
+struct DeferredTile {
+  uint32_t* words;                   // kDeferredTile per row, from the tile's corner
+  float* values;                     // value plane k at values + k * kDeferredPlane
+  const ScreenTriangle** triangles;  // the numbered triangles since the last shading pass
+  uint32_t count;
+};
+constexpr uint32_t kValuesLeft = 1, kFirstNumber = 2;
+constexpr std::size_t kDeferredPlane = kDeferredWordFloats;  // floats per value plane
+
+static inline std::size_t tile_offset(const TileRect& rect, int x, int y) {
+  return static_cast<std::size_t>(y - rect.y0) * kDeferredTile + static_cast<std::size_t>(x - rect.x0);
+}
+
+// Deferring a small triangle (the block path): its fragments leave their values, interpolated as
+// they pass; looking its planes up again for each of the few pixels it has would cost more.
+template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
+struct LeaveValues : RowTerms<Mode, Tex, Perspective, PointLights> {
+  using F = Fragments<Mode, Tex, Perspective, PointLights>;
+  DeferredTile& d;
+  const TileRect& rect;
+
+  LeaveValues(const DrawState& s, const ScreenTriangle& t, DeferredTile& dt, const TileRect& r)
+      : RowTerms<Mode, Tex, Perspective, PointLights>(s, t), d(dt), rect(r) {}
+  void block(int bx, int by, vf fx, vf z, vm pass) {
+    vf v[F::kStored];
+    this->values(fx, z, v);
+    const std::size_t at = tile_offset(rect, bx, by);
+    for (int k = 0; k < F::kStored; ++k) store_block_f_masked(d.values + k * kDeferredPlane + at, kDeferredTile, pass, v[k]);
+    store_block_i(d.words + at, kDeferredTile, blend_i(pass, load_block_i(d.words + at, kDeferredTile), vi_set1(kValuesLeft)));
+  }
+  void span(int, int, vf, vf, vm) {}  // (small triangles take blocks)
+};
+
+// Deferring a large triangle: its fragments leave only its number, one word per pixel, and shading
+// interpolates their values from its planes. Nothing of the draw is read here, so one walk serves
+// every shading mode.
+struct LeaveNumber {
+  DeferredTile& d;
+  const TileRect& rect;
+  vi number;
+
+  void block_row(vf) {}
+  void span_row(float) {}
+  void block(int bx, int by, vf, vf, vm pass) {
+    uint32_t* at = d.words + tile_offset(rect, bx, by);
+    store_block_i(at, kDeferredTile, blend_i(pass, load_block_i(at, kDeferredTile), number));
+  }
+  void span(int y, int gx, vf, vf, vm pass) {
+    uint32_t* at = d.words + tile_offset(rect, gx, y);
+    store_i(at, blend_i(pass, load_i(at), number));
+  }
+};
+
+// Which deferred triangles leave their number (on spans) rather than their values (on blocks):
+// those of more than kNumberArea pixels, or beyond the block path's kSmallExtent. A pixel of a
+// triangle that leaves values costs a few masked stores; one that leaves its number costs, when
+// shaded, a share of a look-up of the triangle's planes for each row group it has pixels in, which
+// only large triangles make small. Interleaved runs against leaving values up to 32 pixels' extent
+// (one thread): FillrateShaded/avx2/px:500 11.0 -> 8.4 ms, avx512 7.6 -> 6.2, spot-1080p and
+// quads-64 unchanged; a limit of 128 pixels cost spot-1080p 5-8%.
+constexpr int64_t kNumberArea = 256;
+
+static inline bool leaves_number(const ScreenTriangle& t, bool full_tile) {
+  if (full_tile || !takes_blocks(t, false, kSmallExtent)) return true;
+  const int64_t area2 = int64_t(t.x[1] - t.x[0]) * (t.y[2] - t.y[0]) - int64_t(t.x[2] - t.x[0]) * (t.y[1] - t.y[0]);
+  return (area2 < 0 ? -area2 : area2) > 2 * kNumberArea * kSubpixelOne * kSubpixelOne;
+}
+
+// The second pass of a deferred tile: every pixel with a waiting fragment gets its colour, and its
+// word is cleared. A pixel's final colour is that of the last fragment to pass its depth test, so
+// shading only that one gives the same bytes as shading each fragment as it is drawn, with whole
+// vectors of pixels instead of a few lanes per triangle. Values a fragment did not leave are
+// interpolated here from its triangle's planes with the operations a draw uses (the row terms
+// c + dy * fy are the same whether lanes share a row or not); its z is what it left in the depth
+// buffer, so 1/z is one division per vector whatever triangles its lanes belong to.
+template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
+void shade_deferred(const DrawState& ds, const RasterTarget& rt, const TileRect& rect, DeferredTile& d) {
+  using F = Fragments<Mode, Tex, Perspective, PointLights>;
+  const vi none = vi_set1(0), left = vi_set1(kValuesLeft), lanes = vi_lanes();
+  alignas(64) uint32_t lane_words[kLanes];
+  for (int y = rect.y0; y < rect.y1; ++y) {
+    uint32_t* color = rt.color + static_cast<std::size_t>(y) * rt.stride;
+    const float* depth = rt.depth + static_cast<std::size_t>(y) * rt.stride;
+    // (Tiles start at multiples of 16 and rows are padded to 16: whole groups stay in the row.)
+    for (int x = rect.x0; x < rect.x1; x += kLanes) {
+      const std::size_t at = tile_offset(rect, x, y);
+      const vi word = load_i(d.words + at);
+      const vm waiting = m_lt_i(none, word);
+      if (!m_any(waiting)) continue;
+      const vm stored = m_eq_i(word, left);
+      const vm todo = m_andnot(stored, waiting);
+      vf values[F::kStored] = {};  // (always written below; this only tells the compiler so)
+      const bool have = m_any(stored);
+      if (have) {
+        for (int k = 0; k < F::kStored; ++k) values[k] = load_f(d.values + k * kDeferredPlane + at);
+      }
+      // A triangle's lanes in a row are one run, or a few where later fragments cut it: one pass
+      // per run, each independent of the others (a loop over the lanes still to do would wait for
+      // each pass to finish before it knew the next).
+      unsigned runs = m_bits(m_andnot(m_eq_i(word, vi_lane_up(word)), todo));
+      if (runs) {
+        store_i(lane_words, word);
+        const vf recip = Perspective ? F::recip_of(load_f(depth + x)) : vf_set1(1.0f);
+        const vi px = vi_add(vi_set1(x), lanes);
+        // The values of the lanes of the triangle whose run starts at lane l (into out, all lanes),
+        // and which lanes are its.
+        auto triangle_values = [&](int l, vf* out) {
+          const uint32_t n = lane_words[l];
+          const ScreenTriangle& t = *d.triangles[n - kFirstNumber];
+          const Plane* pl = reinterpret_cast<const Plane*>(&t + 1);
+          const float fy = static_cast<float>(y - t.by0) + 0.5f;
+          const vf fx = vf_add(vf_from_vi(vi_sub(px, vi_set1(t.bx0))), vf_set1(0.5f));
+          F::interpolate(ds, pl, [pl, fy](int i) { return vf_set1(pl[i].c + pl[i].dy * fy); }, fx, recip, out);
+          return m_eq_i(word, vi_set1(static_cast<int32_t>(n)));
+        };
+        if (!have) {
+          triangle_values(__builtin_ctz(runs), values);
+          runs &= runs - 1;
+        }
+        for (; runs; runs &= runs - 1) {
+          vf v[F::kStored];
+          const vm mine = triangle_values(__builtin_ctz(runs), v);
+          for (int k = 0; k < F::kStored; ++k) values[k] = blend_f(mine, values[k], v[k]);
+        }
+      }
+      const vi c = F::shade_values(ds, values, waiting);
+      store_i(color + x, blend_i(waiting, load_i(color + x), c));
+      store_i(d.words + at, none);
+    }
+  }
+  d.count = 0;
+}
+
+template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
+void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTarget& rt, const TileRect& rect,
+                   bool full_tile, RasterCounters& counters, DeferredTile* d) {
+  if constexpr (Tex != TexFilter::None) {  // (only textured draws defer: raster_tile)
+    if (d && !leaves_number(t, full_tile)) {
+      LeaveValues<Mode, Tex, Perspective, PointLights> out(ds, t, *d, rect);
+      walk_triangle(t, rt, rect, full_tile, true, counters, out);
+      return;
+    }
+    if (d) {
+      if (d->count == kDeferredTriangles) shade_deferred<Mode, Tex, Perspective, PointLights>(ds, rt, rect, *d);
+      d->triangles[d->count] = &t;
+      LeaveNumber out{*d, rect, vi_set1(static_cast<int32_t>(d->count + kFirstNumber))};
+      ++d->count;
+      walk_triangle(t, rt, rect, full_tile, false, counters, out);
+      return;
+    }
+  }
+  ShadeNow<Mode, Tex, Perspective, PointLights> out(ds, t, rt);
+  walk_triangle(t, rt, rect, full_tile, takes_blocks(t, full_tile, kSmallExtentFor<Mode, Tex>), counters, out);
+}
+
 using DrawFn = void (*)(const ScreenTriangle&, const DrawState&, const RasterTarget&, const TileRect&, bool,
-                        RasterCounters&, float*);
+                        RasterCounters&, DeferredTile*);
 
 template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 struct DrawKernel {
   static constexpr DrawFn fn = draw_triangle<Mode, Tex, Perspective, PointLights>;
 };
 
-// The second pass of a deferred tile: every pixel with a waiting fragment gets its colour, from the
-// values its latest fragment left, and its mark is cleared. A pixel's final colour is that of the
-// last fragment to pass its depth test, so shading only that one gives the same bytes as shading
-// each fragment as it is drawn, with whole vectors of pixels instead of a few lanes per triangle.
-template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
-void shade_deferred(const DrawState& ds, const RasterTarget& rt, const TileRect& rect, float* deferred) {
-  using F = Fragments<Mode, Tex, Perspective, PointLights>;
-  float* marks = deferred_marks(deferred);
-  const vf zero = vf_set1(0.0f);
-  for (int y = rect.y0; y < rect.y1; ++y) {
-    const std::size_t row = static_cast<std::size_t>(y - rect.y0) * kDeferredTile;
-    uint32_t* color = rt.color + static_cast<std::size_t>(y) * rt.stride;
-    // (Tiles start at multiples of 16 and rows are padded to 16: whole groups stay in the row.)
-    for (int x = rect.x0; x < rect.x1; x += kLanes) {
-      const std::size_t local = row + static_cast<std::size_t>(x - rect.x0);
-      const vm waiting = m_gt_f(load_f(marks + local), zero);
-      if (!m_any(waiting)) continue;
-      vf values[F::kStored > 0 ? F::kStored : 1];
-      for (int k = 0; k < F::kStored; ++k) values[k] = load_f(deferred_plane(deferred, k) + local);
-      const vi c = F::shade_values(ds, values, waiting);
-      store_i(color + x, blend_i(waiting, load_i(color + x), c));
-      store_f(marks + local, zero);
-    }
-  }
-}
-
-using ShadeFn = void (*)(const DrawState&, const RasterTarget&, const TileRect&, float*);
+using ShadeFn = void (*)(const DrawState&, const RasterTarget&, const TileRect&, DeferredTile&);
 
 template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 struct ShadeKernel {
@@ -411,16 +570,23 @@ void raster_tile(const TileWork& work, RasterCounters& counters) {
   }
   // Deferred shading (see shade_deferred) for textured draws, where there is scratch for the tile.
   // Their texel fetches miss the caches and dominate a fragment's cost, and shading whole vectors
-  // once per pixel pays for writing and reading the fragments' values; for untextured draws it does
-  // not (Stage/raster, avx512, interleaved runs: sphere, textured, 10.1 -> 8.7 ms deferred; bunny,
-  // Phong untextured, 2.6-2.7 ms either way). A change of draw state shades what is waiting first,
-  // so later fragments still replace earlier ones in submission order.
+  // once per pixel pays for leaving what it needs; for untextured draws it does not (Stage/raster,
+  // avx512, interleaved runs: sphere, textured, 10.1 -> 8.7 ms deferred; bunny, Phong untextured,
+  // 2.6-2.7 ms either way). A change of draw state shades what is waiting first, and so does
+  // running out of triangle numbers, so later fragments still replace earlier ones in submission
+  // order.
   const bool can_defer = work.scratch != nullptr && work.rect.x1 - work.rect.x0 <= kDeferredTile &&
                          work.rect.y1 - work.rect.y0 <= kDeferredTile;
+  DeferredTile deferred_tile{};
+  if (can_defer) {
+    deferred_tile.words = reinterpret_cast<uint32_t*>(work.scratch);
+    deferred_tile.values = work.scratch + kDeferredWordFloats;
+    deferred_tile.triangles = reinterpret_cast<const ScreenTriangle**>(work.scratch + kDeferredWordFloats + kDeferredValueFloats);
+  }
   const DrawState* last_state = nullptr;
   DrawFn draw = nullptr;
-  ShadeFn shade = nullptr;    // the current state's second pass, when it defers
-  float* deferred = nullptr;  // work.scratch while the current state (and its fragments) defers
+  ShadeFn shade = nullptr;          // the current state's second pass, when it defers
+  DeferredTile* deferred = nullptr;  // &deferred_tile while the current state (and its fragments) defers
   for (int b = 0; b < work.bin_count; ++b) {
     const BinRange& bin = work.bins[b];
     for (uint32_t i = 0; i < bin.count; ++i) {
@@ -434,15 +600,15 @@ void raster_tile(const TileWork& work, RasterCounters& counters) {
           reinterpret_cast<const ScreenTriangle*>(bin.arena + static_cast<std::size_t>(ref & ~kBinFullTile) * 16u);
       const DrawState* ds = &work.draws[t->draw];
       if (ds != last_state) {
-        if (deferred) shade(*last_state, work.target, work.rect, deferred);
+        if (deferred) shade(*last_state, work.target, work.rect, *deferred);
         draw = select_draw<DrawKernel>(*ds);
         const bool defer = can_defer && ds->filter() != TexFilter::None;
         shade = defer ? select_draw<ShadeKernel>(*ds) : nullptr;
-        deferred = defer ? work.scratch : nullptr;
+        deferred = defer ? &deferred_tile : nullptr;
         last_state = ds;
       }
       draw(*t, *ds, work.target, work.rect, (ref & kBinFullTile) != 0, counters, deferred);
     }
   }
-  if (deferred) shade(*last_state, work.target, work.rect, deferred);
+  if (deferred) shade(*last_state, work.target, work.rect, *deferred);
 }

@@ -437,6 +437,45 @@ Scene soup_scene(const Model& m, const SoupOptions& o) {
   return s;
 }
 
+// A deferred tile numbers each large triangle it draws (simd/kernel.inl) and, when kDeferredTriangles
+// numbers are used up, shades what waits and starts again. 1.5 x kDeferredTriangles textured
+// triangles of about 1,000 pixels each, at random depths over one 64 x 64 tile, so its numbers run
+// out with fragments of many triangles waiting; each triangle's vertices come in a random order.
+TEST_P(BackendBitExact, DeferredTileRunsOutOfTriangleNumbers) {
+  const Backend b = GetParam();
+  std::mt19937 rng(0xdefe44u);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::vector<glm::vec3> pos;
+  std::vector<glm::vec2> uvs;
+  std::vector<glm::vec3> normals;
+  std::vector<uint32_t> idx;
+  const int count = static_cast<int>(kDeferredTriangles) * 3 / 2;
+  for (int i = 0; i < count; ++i) {
+    // Camera at z = 2.5 looking down -Z; at z = 0 the 64-pixel frame spans about [-1.04, 1.04].
+    const float z = -0.5f + u(rng), x = -0.9f + 1.2f * u(rng), y = -0.9f + 1.2f * u(rng), s = 1.0f + u(rng);
+    const glm::vec3 corner[3] = {{x, y, z}, {x + s, y, z + 0.1f * u(rng)}, {x, y + s, z - 0.1f * u(rng)}};
+    const int first = static_cast<int>(rng() % 3u);
+    for (int k = 0; k < 3; ++k) {
+      idx.push_back(static_cast<uint32_t>(pos.size()));
+      pos.push_back(corner[(first + k) % 3]);
+      uvs.push_back({u(rng) * 3.0f, u(rng) * 3.0f});
+      normals.push_back(glm::normalize(glm::vec3(u(rng) - 0.5f, u(rng) - 0.5f, 1.0f)));
+    }
+  }
+  Model model = test::make_model(pos, idx, uvs, normals);
+  model.materials[0].texture = std::make_shared<Texture>(make_checker_texture());
+  SoupOptions o{};
+  o.width = o.height = 64;
+  o.proj = Projection::Perspective;
+  const Scene scene = soup_scene(model, o);
+  RenderSettings st;
+  st.shading = ShadingMode::Phong;
+  st.cull = CullMode::None;
+  const FrameStats fs = expect_matches_reference({"large textured triangles over one tile", &scene, st, 64, 64}, {{b, 1, 64}, {b, 2, 32}});
+  EXPECT_EQ(fs.drawn, static_cast<uint64_t>(count));
+  EXPECT_GT(fs.pixels_covered, 500u * static_cast<uint64_t>(count));
+}
+
 TEST_P(BackendBitExact, RandomSoupsMatchScalar) {
   const Backend b = GetParam();
   const bool quick = quick_mode();

@@ -37,9 +37,15 @@ struct BinRange {
 };
 
 // Scratch for deferred shading in the SIMD backends (simd/kernel.inl): for tiles of up to
-// kDeferredTile pixels a side, kDeferredValues interpolated values and a mark per pixel.
+// kDeferredTile pixels a side, a word per pixel (what its waiting fragment left), kDeferredValues
+// value planes, then room for kDeferredTriangles triangle pointers (when they are used up, a tile
+// shades what waits).
 inline constexpr int kDeferredTile = 64, kDeferredValues = 8;
-inline constexpr std::size_t kTileScratchFloats = static_cast<std::size_t>(kDeferredValues + 1) * kDeferredTile * kDeferredTile;
+inline constexpr uint32_t kDeferredTriangles = 4096;
+inline constexpr std::size_t kDeferredWordFloats = static_cast<std::size_t>(kDeferredTile) * kDeferredTile;
+inline constexpr std::size_t kDeferredValueFloats = kDeferredWordFloats * kDeferredValues;
+inline constexpr std::size_t kTileScratchFloats =
+    kDeferredWordFloats + kDeferredValueFloats + kDeferredTriangles * (sizeof(void*) / sizeof(float));
 
 struct TileWork {
   RasterTarget target;
@@ -49,8 +55,9 @@ struct TileWork {
   int bin_count;
   uint32_t clear_color;  // the tile pass clears colour to this and depth to 0 first
   bool clear = true;
-  // kTileScratchFloats floats, 64-byte aligned and all zero, for this call alone (one per thread), or
-  // null: the SIMD backends then shade each fragment as it is drawn. Left all zero again.
+  // kTileScratchFloats floats, 64-byte aligned, its first kDeferredWordFloats all zero, for this call
+  // alone (one per thread), or null: the SIMD backends then shade each fragment as it is drawn.
+  // Those first floats are left all zero again.
   float* scratch = nullptr;
 };
 
