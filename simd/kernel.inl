@@ -372,7 +372,7 @@ struct DeferredTile {
   uint32_t count;
 };
 constexpr uint32_t kValuesLeft = 1, kFirstNumber = 2;
-constexpr std::size_t kDeferredPlane = kDeferredWordFloats;  // floats per value plane
+constexpr std::size_t kDeferredPlane = kDeferredPixels;  // floats per value plane
 
 static inline std::size_t tile_offset(const TileRect& rect, int x, int y) {
   return static_cast<std::size_t>(y - rect.y0) * kDeferredTile + static_cast<std::size_t>(x - rect.x0);
@@ -580,8 +580,8 @@ void raster_tile(const TileWork& work, RasterCounters& counters) {
   DeferredTile deferred_tile{};
   if (can_defer) {
     deferred_tile.words = reinterpret_cast<uint32_t*>(work.scratch);
-    deferred_tile.values = work.scratch + kDeferredWordFloats;
-    deferred_tile.triangles = reinterpret_cast<const ScreenTriangle**>(work.scratch + kDeferredWordFloats + kDeferredValueFloats);
+    deferred_tile.values = reinterpret_cast<float*>(work.scratch + kDeferredWordBytes);
+    deferred_tile.triangles = reinterpret_cast<const ScreenTriangle**>(work.scratch + kDeferredWordBytes + kDeferredValueBytes);
   }
   const DrawState* last_state = nullptr;
   DrawFn draw = nullptr;

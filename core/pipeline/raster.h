@@ -37,15 +37,15 @@ struct BinRange {
 };
 
 // Scratch for deferred shading in the SIMD backends (simd/kernel.inl): for tiles of up to
-// kDeferredTile pixels a side, a word per pixel (what its waiting fragment left), kDeferredValues
-// value planes, then room for kDeferredTriangles triangle pointers (when they are used up, a tile
-// shades what waits).
+// kDeferredTile pixels a side, a 32-bit word per pixel (what its waiting fragment left; the first
+// kDeferredWordBytes), kDeferredValues planes of a float per pixel, then room for
+// kDeferredTriangles triangle pointers (when they are used up, a tile shades what waits).
 inline constexpr int kDeferredTile = 64, kDeferredValues = 8;
 inline constexpr uint32_t kDeferredTriangles = 4096;
-inline constexpr std::size_t kDeferredWordFloats = static_cast<std::size_t>(kDeferredTile) * kDeferredTile;
-inline constexpr std::size_t kDeferredValueFloats = kDeferredWordFloats * kDeferredValues;
-inline constexpr std::size_t kTileScratchFloats =
-    kDeferredWordFloats + kDeferredValueFloats + kDeferredTriangles * (sizeof(void*) / sizeof(float));
+inline constexpr std::size_t kDeferredPixels = static_cast<std::size_t>(kDeferredTile) * kDeferredTile;
+inline constexpr std::size_t kDeferredWordBytes = kDeferredPixels * sizeof(uint32_t);
+inline constexpr std::size_t kDeferredValueBytes = kDeferredPixels * kDeferredValues * sizeof(float);
+inline constexpr std::size_t kTileScratchBytes = kDeferredWordBytes + kDeferredValueBytes + kDeferredTriangles * sizeof(void*);
 
 struct TileWork {
   RasterTarget target;
@@ -55,10 +55,10 @@ struct TileWork {
   int bin_count;
   uint32_t clear_color;  // the tile pass clears colour to this and depth to 0 first
   bool clear = true;
-  // kTileScratchFloats floats, 64-byte aligned, its first kDeferredWordFloats all zero, for this call
+  // kTileScratchBytes bytes, 64-byte aligned, its first kDeferredWordBytes all zero, for this call
   // alone (one per thread), or null: the SIMD backends then shade each fragment as it is drawn.
-  // Those first floats are left all zero again.
-  float* scratch = nullptr;
+  // Those first bytes are left all zero again.
+  std::byte* scratch = nullptr;
 };
 
 struct RasterCounters {
