@@ -202,113 +202,130 @@ static inline bool takes_blocks(const ScreenTriangle& t, bool full_tile, int32_t
 }
 
 // The fragments of triangle t inside rect that pass the early depth test, a vector at a time:
-// coverage, the depth test and the depth write (and the overdraw count), for both ways of walking a
-// triangle. What becomes of the passing fragments is `out`'s:
+// coverage, the depth test and the depth write (and the overdraw count). walk_blocks visits blocks
+// (for the triangles that takes_blocks()), walk_spans the rows' spans. What becomes of the passing
+// fragments is `out`'s:
 //   out.block_row(fy)                     before the first fragments of a row of blocks (fy per lane)
 //   out.block(bx, by, fx, z, pass)        a kBlockW x kBlockH block at pixel (bx, by)
 //   out.span_row(fy)                      before the first fragments of a span (fy of its row)
 //   out.span(y, gx, fx, z, pass)          kLanes pixels of row y from the aligned x = gx
-// Blocks are for the triangles that takes_blocks(), spans for the others.
+
+// The part of t's pixel box inside rect, [x_lo, x_hi) x [y_begin, y_end); false when it is empty.
+struct TileBox {
+  int y_begin, y_end, x_lo, x_hi;
+};
+static inline bool box_in_tile(const ScreenTriangle& t, const TileRect& rect, TileBox& b) {
+  b = {imax(t.by0, rect.y0), imin(t.by1, rect.y1), imax(t.bx0, rect.x0), imin(t.bx1, rect.x1)};
+  return b.y_begin < b.y_end && b.x_lo < b.x_hi;
+}
+
 template <class Out>
-void walk_triangle(const ScreenTriangle& t, const RasterTarget& rt, const TileRect& rect, bool full_tile, bool small,
-                   RasterCounters& counters, Out& out) {
-  const int y_begin = imax(t.by0, rect.y0), y_end = imin(t.by1, rect.y1);
-  const int x_lo = imax(t.bx0, rect.x0), x_hi = imin(t.bx1, rect.x1);
-  if (y_begin >= y_end || x_lo >= x_hi) return;
+void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect& rect, RasterCounters& counters, Out& out) {
+  TileBox box;
+  if (!box_in_tile(t, rect, box)) return;
+  const auto [y_begin, y_end, x_lo, x_hi] = box;
+  const vf dz = vf_set1(t.depth.dx);
+  uint64_t covered = 0, shaded = 0;
+  // Small triangles: blocks of kBlockW x kBlockH pixels (4 x 4 with 16 lanes), so a triangle of a
+  // few pixels fills lanes instead of leaving most of a 16-pixel row group empty. Coverage per
+  // lane from the exact edge functions (top-left rule folded in) in 32-bit integers: relative to
+  // the centre of pixel (bx0, by0) every term stays below 2^30, see kSmallExtent. The same pixel
+  // set as the scanline walk (tests compare them), without its divisions.
+  const EdgeFunctions e = make_edge_functions(t.x, t.y);
+  const int64_t ox = pixel_centre_fixed(t.bx0), oy = pixel_centre_fixed(t.by0);
+  int32_t c0[3], step_x[3], step_y[3];
+  vi lane_e[3];
+  const vi ldx = block_lane_dx(), ldy = block_lane_dy();
+  for (int i = 0; i < 3; ++i) {
+    c0[i] = static_cast<int32_t>(e.a[i] * ox + e.b[i] * oy + e.c[i]);  // (not e.eval: see the top)
+    step_x[i] = static_cast<int32_t>(e.a[i] * kSubpixelOne);
+    step_y[i] = static_cast<int32_t>(e.b[i] * kSubpixelOne);
+    lane_e[i] = vi_add(vi_mullo(ldx, vi_set1(step_x[i])), vi_mullo(ldy, vi_set1(step_y[i])));
+  }
+  const vi vx_lo = vi_set1(x_lo), vx_hi = vi_set1(x_hi), vy_lo = vi_set1(y_begin), vy_hi = vi_set1(y_end);
+  const std::ptrdiff_t stride = rt.stride;
+  // Blocks sit on the multiples of the block size, except along a side where the triangle's
+  // pixels fit in one block: there the block starts at them (moved back inside the tile if it
+  // would leave it; another worker may be drawing the next tile), so a triangle of a few pixels
+  // is one block instead of up to four. (A tile narrower than a block only occurs at the frame's
+  // right or bottom edge, where rows and columns are padded; the aligned placement is kept there.)
+  const int first_bx = x_hi - x_lo <= kBlockW && rect.x1 - rect.x0 >= kBlockW ? imin(x_lo, rect.x1 - kBlockW) : x_lo & ~(kBlockW - 1);
+  const int first_by = y_end - y_begin <= kBlockH && rect.y1 - rect.y0 >= kBlockH ? imin(y_begin, rect.y1 - kBlockH) : y_begin & ~(kBlockH - 1);
+  for (int by = first_by; by < y_end; by += kBlockH) {
+    const vi y = vi_add(vi_set1(by), ldy);
+    const vm rows_in = m_and(m_ge_i(y, vy_lo), m_lt_i(y, vy_hi));
+    const vf fy = vf_add(vf_from_vi(vi_sub(y, vi_set1(t.by0))), vf_set1(0.5f));
+    bool row_ready = false;
+    vf zrow = vf_set1(0.0f);
+    for (int bx = first_bx; bx < x_hi; bx += kBlockW) {
+      const vi x = vi_add(vi_set1(bx), ldx);
+      vm inside = m_and(rows_in, m_and(m_ge_i(x, vx_lo), m_lt_i(x, vx_hi)));
+      for (int i = 0; i < 3; ++i) {
+        const vi ev = vi_add(vi_set1(c0[i] + step_x[i] * (bx - t.bx0) + step_y[i] * (by - t.by0)), lane_e[i]);
+        inside = m_and(inside, m_ge_i(ev, vi_set1(0)));
+      }
+      if (!m_any(inside)) continue;
+      if (!row_ready) {  // the row terms c + dy * fy, per lane (lanes sit on different rows)
+        zrow = vf_add(vf_set1(t.depth.c), vf_mul(vf_set1(t.depth.dy), fy));
+        out.block_row(fy);
+        row_ready = true;
+      }
+      covered += static_cast<uint64_t>(m_count(inside));
+      const std::size_t at = static_cast<std::size_t>(by) * rt.stride + bx;
+      if (rt.overdraw) store_block_i(rt.overdraw + at, stride, count_lanes(inside, load_block_i(rt.overdraw + at, stride)));
+      const vf fx = vf_add(vf_from_vi(vi_sub(x, vi_set1(t.bx0))), vf_set1(0.5f));
+      const vf z = vf_add(zrow, vf_mul(dz, fx));
+      const vf old_z = load_block_f(rt.depth + at, stride);
+      const vm pass = m_and(inside, m_gt_f(z, old_z));
+      if (!m_any(pass)) continue;
+      store_block_f(rt.depth + at, stride, blend_f(pass, old_z, z));
+      shaded += static_cast<uint64_t>(m_count(pass));
+      out.block(bx, by, fx, z, pass);
+    }
+  }
+  counters.pixels_covered += covered;
+  counters.pixels_shaded += shaded;
+}
+
+template <class Out>
+void walk_spans(const ScreenTriangle& t, const RasterTarget& rt, const TileRect& rect, bool full_tile,
+                RasterCounters& counters, Out& out) {
+  TileBox box;
+  if (!box_in_tile(t, rect, box)) return;
+  const auto [y_begin, y_end, x_lo, x_hi] = box;
   const vi lanes = vi_lanes();
   const vf dz = vf_set1(t.depth.dx);
   uint64_t covered = 0, shaded = 0;
-
-  if (small) {
-    // Small triangles: blocks of kBlockW x kBlockH pixels (4 x 4 with 16 lanes), so a triangle of a
-    // few pixels fills lanes instead of leaving most of a 16-pixel row group empty. Coverage per
-    // lane from the exact edge functions (top-left rule folded in) in 32-bit integers: relative to
-    // the centre of pixel (bx0, by0) every term stays below 2^30, see kSmallExtent. The same pixel
-    // set as the scanline walk (tests compare them), without its divisions.
-    const EdgeFunctions e = make_edge_functions(t.x, t.y);
-    const int64_t ox = pixel_centre_fixed(t.bx0), oy = pixel_centre_fixed(t.by0);
-    int32_t c0[3], step_x[3], step_y[3];
-    vi lane_e[3];
-    const vi ldx = block_lane_dx(), ldy = block_lane_dy();
-    for (int i = 0; i < 3; ++i) {
-      c0[i] = static_cast<int32_t>(e.a[i] * ox + e.b[i] * oy + e.c[i]);  // (not e.eval: see the top)
-      step_x[i] = static_cast<int32_t>(e.a[i] * kSubpixelOne);
-      step_y[i] = static_cast<int32_t>(e.b[i] * kSubpixelOne);
-      lane_e[i] = vi_add(vi_mullo(ldx, vi_set1(step_x[i])), vi_mullo(ldy, vi_set1(step_y[i])));
+  ScanlineWalk walk{};
+  if (!full_tile) scanline_walk_init(walk, t, y_begin);
+  for (int y = y_begin; y < y_end; ++y) {
+    int xb = x_lo, xe = x_hi;
+    if (!full_tile) {
+      scanline_walk_span(walk, xb, xe);
+      scanline_walk_next(walk, t);
+      xb = imax(xb, x_lo);
+      xe = imin(xe, x_hi);
+      if (xb >= xe) continue;
     }
-    const vi vx_lo = vi_set1(x_lo), vx_hi = vi_set1(x_hi), vy_lo = vi_set1(y_begin), vy_hi = vi_set1(y_end);
-    const std::ptrdiff_t stride = rt.stride;
-    // Blocks sit on the multiples of the block size, except along a side where the triangle's
-    // pixels fit in one block: there the block starts at them (moved back inside the tile if it
-    // would leave it; another worker may be drawing the next tile), so a triangle of a few pixels
-    // is one block instead of up to four. (A tile narrower than a block only occurs at the frame's
-    // right or bottom edge, where rows and columns are padded; the aligned placement is kept there.)
-    const int first_bx = x_hi - x_lo <= kBlockW && rect.x1 - rect.x0 >= kBlockW ? imin(x_lo, rect.x1 - kBlockW) : x_lo & ~(kBlockW - 1);
-    const int first_by = y_end - y_begin <= kBlockH && rect.y1 - rect.y0 >= kBlockH ? imin(y_begin, rect.y1 - kBlockH) : y_begin & ~(kBlockH - 1);
-    for (int by = first_by; by < y_end; by += kBlockH) {
-      const vi y = vi_add(vi_set1(by), ldy);
-      const vm rows_in = m_and(m_ge_i(y, vy_lo), m_lt_i(y, vy_hi));
-      const vf fy = vf_add(vf_from_vi(vi_sub(y, vi_set1(t.by0))), vf_set1(0.5f));
-      bool row_ready = false;
-      vf zrow = vf_set1(0.0f);
-      for (int bx = first_bx; bx < x_hi; bx += kBlockW) {
-        const vi x = vi_add(vi_set1(bx), ldx);
-        vm inside = m_and(rows_in, m_and(m_ge_i(x, vx_lo), m_lt_i(x, vx_hi)));
-        for (int i = 0; i < 3; ++i) {
-          const vi ev = vi_add(vi_set1(c0[i] + step_x[i] * (bx - t.bx0) + step_y[i] * (by - t.by0)), lane_e[i]);
-          inside = m_and(inside, m_ge_i(ev, vi_set1(0)));
-        }
-        if (!m_any(inside)) continue;
-        if (!row_ready) {  // the row terms c + dy * fy, per lane (lanes sit on different rows)
-          zrow = vf_add(vf_set1(t.depth.c), vf_mul(vf_set1(t.depth.dy), fy));
-          out.block_row(fy);
-          row_ready = true;
-        }
-        covered += static_cast<uint64_t>(m_count(inside));
-        const std::size_t at = static_cast<std::size_t>(by) * rt.stride + bx;
-        if (rt.overdraw) store_block_i(rt.overdraw + at, stride, count_lanes(inside, load_block_i(rt.overdraw + at, stride)));
-        const vf fx = vf_add(vf_from_vi(vi_sub(x, vi_set1(t.bx0))), vf_set1(0.5f));
-        const vf z = vf_add(zrow, vf_mul(dz, fx));
-        const vf old_z = load_block_f(rt.depth + at, stride);
-        const vm pass = m_and(inside, m_gt_f(z, old_z));
-        if (!m_any(pass)) continue;
-        store_block_f(rt.depth + at, stride, blend_f(pass, old_z, z));
-        shaded += static_cast<uint64_t>(m_count(pass));
-        out.block(bx, by, fx, z, pass);
-      }
-    }
-  } else {
-    ScanlineWalk walk{};
-    if (!full_tile) scanline_walk_init(walk, t, y_begin);
-    for (int y = y_begin; y < y_end; ++y) {
-      int xb = x_lo, xe = x_hi;
-      if (!full_tile) {
-        scanline_walk_span(walk, xb, xe);
-        scanline_walk_next(walk, t);
-        xb = imax(xb, x_lo);
-        xe = imin(xe, x_hi);
-        if (xb >= xe) continue;
-      }
-      const float fy = static_cast<float>(y - t.by0) + 0.5f;
-      const vf zrow = vf_set1(t.depth.c + t.depth.dy * fy);
-      out.span_row(fy);
-      float* depth = rt.depth + static_cast<std::size_t>(y) * rt.stride;
-      uint32_t* overdraw = rt.overdraw ? rt.overdraw + static_cast<std::size_t>(y) * rt.stride : nullptr;
-      covered += static_cast<uint64_t>(xe - xb);
-      const vi vxb = vi_set1(xb), vxe = vi_set1(xe);
-      for (int gx = xb & ~(kLanes - 1); gx < xe; gx += kLanes) {
-        const vi x = vi_add(vi_set1(gx), lanes);
-        const vm inside = m_and(m_ge_i(x, vxb), m_lt_i(x, vxe));
-        if (overdraw) store_i(overdraw + gx, count_lanes(inside, load_i(overdraw + gx)));
-        const vf fx = vf_add(vf_from_vi(vi_sub(x, vi_set1(t.bx0))), vf_set1(0.5f));
-        const vf z = vf_add(zrow, vf_mul(dz, fx));
-        const vf old_z = load_f(depth + gx);
-        const vm pass = m_and(inside, m_gt_f(z, old_z));
-        if (!m_any(pass)) continue;
-        store_f(depth + gx, blend_f(pass, old_z, z));
-        shaded += static_cast<uint64_t>(m_count(pass));
-        out.span(y, gx, fx, z, pass);
-      }
+    const float fy = static_cast<float>(y - t.by0) + 0.5f;
+    const vf zrow = vf_set1(t.depth.c + t.depth.dy * fy);
+    out.span_row(fy);
+    float* depth = rt.depth + static_cast<std::size_t>(y) * rt.stride;
+    uint32_t* overdraw = rt.overdraw ? rt.overdraw + static_cast<std::size_t>(y) * rt.stride : nullptr;
+    covered += static_cast<uint64_t>(xe - xb);
+    const vi vxb = vi_set1(xb), vxe = vi_set1(xe);
+    for (int gx = xb & ~(kLanes - 1); gx < xe; gx += kLanes) {
+      const vi x = vi_add(vi_set1(gx), lanes);
+      const vm inside = m_and(m_ge_i(x, vxb), m_lt_i(x, vxe));
+      if (overdraw) store_i(overdraw + gx, count_lanes(inside, load_i(overdraw + gx)));
+      const vf fx = vf_add(vf_from_vi(vi_sub(x, vi_set1(t.bx0))), vf_set1(0.5f));
+      const vf z = vf_add(zrow, vf_mul(dz, fx));
+      const vf old_z = load_f(depth + gx);
+      const vm pass = m_and(inside, m_gt_f(z, old_z));
+      if (!m_any(pass)) continue;
+      store_f(depth + gx, blend_f(pass, old_z, z));
+      shaded += static_cast<uint64_t>(m_count(pass));
+      out.span(y, gx, fx, z, pass);
     }
   }
   counters.pixels_covered += covered;
@@ -378,7 +395,7 @@ static inline std::size_t tile_offset(const TileRect& rect, int x, int y) {
   return static_cast<std::size_t>(y - rect.y0) * kDeferredTile + static_cast<std::size_t>(x - rect.x0);
 }
 
-// Deferring a small triangle (the block path): its fragments leave their values, interpolated as
+// Deferring a small triangle (walk_blocks): its fragments leave their values, interpolated as
 // they pass; looking its planes up again for each of the few pixels it has would cost more.
 template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 struct LeaveValues : RowTerms<Mode, Tex, Perspective, PointLights> {
@@ -395,10 +412,9 @@ struct LeaveValues : RowTerms<Mode, Tex, Perspective, PointLights> {
     for (int k = 0; k < F::kStored; ++k) store_block_f_masked(d.values + k * kDeferredPlane + at, kDeferredTile, pass, v[k]);
     store_block_i(d.words + at, kDeferredTile, blend_i(pass, load_block_i(d.words + at, kDeferredTile), vi_set1(kValuesLeft)));
   }
-  void span(int, int, vf, vf, vm) {}  // (small triangles take blocks)
 };
 
-// Deferring a large triangle: its fragments leave only its number, one word per pixel, and shading
+// Deferring a large triangle (walk_spans): its fragments leave only its number, one word per pixel, and shading
 // interpolates their values from its planes. Nothing of the draw is read here, so one walk serves
 // every shading mode.
 struct LeaveNumber {
@@ -406,12 +422,7 @@ struct LeaveNumber {
   const TileRect& rect;
   vi number;
 
-  void block_row(vf) {}
   void span_row(float) {}
-  void block(int bx, int by, vf, vf, vm pass) {
-    uint32_t* at = d.words + tile_offset(rect, bx, by);
-    store_block_i(at, kDeferredTile, blend_i(pass, load_block_i(at, kDeferredTile), number));
-  }
   void span(int y, int gx, vf, vf, vm pass) {
     uint32_t* at = d.words + tile_offset(rect, gx, y);
     store_i(at, blend_i(pass, load_i(at), number));
@@ -504,7 +515,7 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
   if constexpr (Tex != TexFilter::None) {  // (only textured draws defer: raster_tile)
     if (d && !leaves_number(t, full_tile)) {
       LeaveValues<Mode, Tex, Perspective, PointLights> out(ds, t, *d, rect);
-      walk_triangle(t, rt, rect, full_tile, true, counters, out);
+      walk_blocks(t, rt, rect, counters, out);
       return;
     }
     if (d) {
@@ -512,12 +523,13 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
       d->triangles[d->count] = &t;
       LeaveNumber out{*d, rect, vi_set1(static_cast<int32_t>(d->count + kFirstNumber))};
       ++d->count;
-      walk_triangle(t, rt, rect, full_tile, false, counters, out);
+      walk_spans(t, rt, rect, full_tile, counters, out);
       return;
     }
   }
   ShadeNow<Mode, Tex, Perspective, PointLights> out(ds, t, rt);
-  walk_triangle(t, rt, rect, full_tile, takes_blocks(t, full_tile, kSmallExtentFor<Mode, Tex>), counters, out);
+  if (takes_blocks(t, full_tile, kSmallExtentFor<Mode, Tex>)) walk_blocks(t, rt, rect, counters, out);
+  else walk_spans(t, rt, rect, full_tile, counters, out);
 }
 
 using DrawFn = void (*)(const ScreenTriangle&, const DrawState&, const RasterTarget&, const TileRect&, bool,
