@@ -201,6 +201,29 @@ static inline bool takes_blocks(const ScreenTriangle& t, bool full_tile, int32_t
          t.x[2] <= t.x[0] + ext && t.y[1] - t.y[0] <= ext && t.y[2] - t.y[0] <= ext;
 }
 
+// make_edge_functions() for a triangle that takes_blocks(), in 32-bit integers and relative to the
+// centre of its box's first pixel (bx0, by0): edge i at that centre (c0), and its steps per pixel
+// in x and y. a * X + b * Y + c = a * (X - x_i) + b * (Y - y_i) - bias with c = -a * x_i - b * y_i -
+// bias, so these are the same integers. Within kSmallExtent every difference here is below 2^15 +
+// 2^8 (the box's first centre lies within a pixel of the vertices' range) and every product below
+// 2^29.1, and twice the area below 2^30.
+static inline __attribute__((always_inline)) void small_edge_functions(const ScreenTriangle& t, int32_t c0[3], int32_t step_x[3],
+                                                                       int32_t step_y[3]) {
+  // (Locals first: the outputs might alias the triangle as far as the compiler knows.)
+  const int32_t x[3] = {t.x[0], t.x[1], t.x[2]}, y[3] = {t.y[0], t.y[1], t.y[2]};
+  const int32_t ox = t.bx0 * kSubpixelOne + kSubpixelHalf, oy = t.by0 * kSubpixelOne + kSubpixelHalf;
+  const int32_t s = (x[1] - x[0]) * (y[2] - y[0]) > (x[2] - x[0]) * (y[1] - y[0]) ? 1 : -1;  // makes the interior positive
+  for (int i = 0; i < 3; ++i) {
+    const int j = i == 2 ? 0 : i + 1;
+    const int32_t dx = x[j] - x[i], dy = y[j] - y[i];
+    const int32_t a = -s * dy, b = s * dx;
+    const bool top_left = dy != 0 ? a > 0 : b > 0;
+    c0[i] = a * (ox - x[i]) + b * (oy - y[i]) - (top_left ? 0 : 1);
+    step_x[i] = a * kSubpixelOne;
+    step_y[i] = b * kSubpixelOne;
+  }
+}
+
 // The fragments of triangle t inside rect that pass the early depth test, a vector at a time:
 // coverage, the depth test and the depth write (and the overdraw count). walk_blocks visits blocks
 // (for the triangles that takes_blocks()), walk_spans the rows' spans. What becomes of the passing
@@ -231,17 +254,11 @@ void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect
   // lane from the exact edge functions (top-left rule folded in) in 32-bit integers: relative to
   // the centre of pixel (bx0, by0) every term stays below 2^30, see kSmallExtent. The same pixel
   // set as the scanline walk (tests compare them), without its divisions.
-  const EdgeFunctions e = make_edge_functions(t.x, t.y);
-  const int64_t ox = pixel_centre_fixed(t.bx0), oy = pixel_centre_fixed(t.by0);
   int32_t c0[3], step_x[3], step_y[3];
+  small_edge_functions(t, c0, step_x, step_y);
   vi lane_e[3];
   const vi ldx = block_lane_dx(), ldy = block_lane_dy();
-  for (int i = 0; i < 3; ++i) {
-    c0[i] = static_cast<int32_t>(e.a[i] * ox + e.b[i] * oy + e.c[i]);  // (not e.eval: see the top)
-    step_x[i] = static_cast<int32_t>(e.a[i] * kSubpixelOne);
-    step_y[i] = static_cast<int32_t>(e.b[i] * kSubpixelOne);
-    lane_e[i] = vi_add(vi_mullo(ldx, vi_set1(step_x[i])), vi_mullo(ldy, vi_set1(step_y[i])));
-  }
+  for (int i = 0; i < 3; ++i) lane_e[i] = vi_add(vi_mullo(ldx, vi_set1(step_x[i])), vi_mullo(ldy, vi_set1(step_y[i])));
   const vi vx_lo = vi_set1(x_lo), vx_hi = vi_set1(x_hi), vy_lo = vi_set1(y_begin), vy_hi = vi_set1(y_end);
   const std::ptrdiff_t stride = rt.stride;
   // Blocks sit on the multiples of the block size, except along a side where the triangle's
