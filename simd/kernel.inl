@@ -559,9 +559,16 @@ struct DrawKernel {
 
 using ShadeFn = void (*)(const DrawState&, const RasterTarget&, const TileRect&, DeferredTile&);
 
+// Only textured draws defer (raster_tile), so untextured ones have no second pass to compile.
+template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
+constexpr ShadeFn shade_fn() {
+  if constexpr (Tex == TexFilter::None) return nullptr;
+  else return shade_deferred<Mode, Tex, Perspective, PointLights>;
+}
+
 template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 struct ShadeKernel {
-  static constexpr ShadeFn fn = shade_deferred<Mode, Tex, Perspective, PointLights>;
+  static constexpr ShadeFn fn = shade_fn<Mode, Tex, Perspective, PointLights>();
 };
 
 // A tile that no triangle touches is only written by its clear, so the clear streams past the

@@ -7,11 +7,17 @@
 
 namespace tr {
 
+// Point lights are a parameter of Phong only (Gouraud and flat lighting are done before the raster
+// stage), so the other modes have no point-light versions to compile.
 template <template <ShadingMode, TexFilter, bool, bool> class Kernel, ShadingMode Mode, TexFilter Tex>
 static inline auto select_projection(const DrawState& ds) {
-  const bool points = Mode == ShadingMode::Phong && ds.point_count > 0;
-  if (ds.perspective) return points ? Kernel<Mode, Tex, true, true>::fn : Kernel<Mode, Tex, true, false>::fn;
-  return points ? Kernel<Mode, Tex, false, true>::fn : Kernel<Mode, Tex, false, false>::fn;
+  if constexpr (Mode == ShadingMode::Phong) {
+    const bool points = ds.point_count > 0;
+    if (ds.perspective) return points ? Kernel<Mode, Tex, true, true>::fn : Kernel<Mode, Tex, true, false>::fn;
+    return points ? Kernel<Mode, Tex, false, true>::fn : Kernel<Mode, Tex, false, false>::fn;
+  } else {
+    return ds.perspective ? Kernel<Mode, Tex, true, false>::fn : Kernel<Mode, Tex, false, false>::fn;
+  }
 }
 
 template <template <ShadingMode, TexFilter, bool, bool> class Kernel, ShadingMode Mode>
