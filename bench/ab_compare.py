@@ -13,7 +13,12 @@ For example, against the last commit (the build directory of a worktree of it):
     cmake --build --preset release --target tilerast_bench)
   bench/ab_compare.py /tmp/base/build/release/bench/tilerast_bench \\
     build/release/bench/tilerast_bench --filter '^Scene/spot-console/avx512/'
-(Run it from the directory the benchmarks find their assets from, the repository's root.)"""
+(Run it from the directory the benchmarks find their assets from, the repository's root.)
+
+On the 2-core VM of this project the two cores have not always been equally fast (one ran 20-35%
+slower than the other for minutes at a time, 2026-12-13), so one-thread runs left to the scheduler
+land on either; --cpu pins every run to the given CPUs (taskset -c), e.g. --cpu 1 for one-thread
+benchmarks. Runs of two threads need both cores and show the slower one in their figures."""
 import argparse
 import json
 import statistics
@@ -23,9 +28,11 @@ import sys
 UNIT_MS = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}
 
 
-def run_once(binary, regex, min_time):
-    """{benchmark name: ms of real time per iteration} of one run of `binary`."""
+def run_once(binary, regex, min_time, cpus=None):
+    """{benchmark name: ms of real time per iteration} of one run of `binary` (on `cpus`, when given)."""
     cmd = [binary, f"--benchmark_filter={regex}", f"--benchmark_min_time={min_time}", "--benchmark_format=json"]
+    if cpus:
+        cmd = ["taskset", "-c", cpus] + cmd
     try:
         done = subprocess.run(cmd, capture_output=True, text=True)
     except OSError as e:
@@ -54,6 +61,7 @@ def main():
     ap.add_argument("--filter", required=True, help="--benchmark_filter regular expression")
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--min-time", type=float, default=0.3, help="--benchmark_min_time per benchmark and run")
+    ap.add_argument("--cpu", help="run every benchmark process on these CPUs (taskset -c list, e.g. 1)")
     args = ap.parse_args()
     if args.rounds < 1:
         sys.exit("ab_compare: --rounds must be at least 1")
@@ -61,7 +69,7 @@ def main():
     samples = {"base": {}, "new": {}}
     for r in range(args.rounds):
         for side in ("base", "new"):
-            for name, ms in run_once(getattr(args, side), args.filter, args.min_time).items():
+            for name, ms in run_once(getattr(args, side), args.filter, args.min_time, args.cpu).items():
                 samples[side].setdefault(name, []).append(ms)
         print(f"round {r + 1}/{args.rounds} done", file=sys.stderr)
 
