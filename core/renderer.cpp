@@ -108,6 +108,14 @@ void fill_lighting(const Lights& lights, DrawState& ds) {
 
 uint32_t to_byte(float v) { return static_cast<uint32_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); }
 
+// The machine's hardware threads, asked once: glibc answers std::thread::hardware_concurrency() by
+// reading /sys/devices/system/cpu/online (three system calls, 6.3 us each time on this VM), and a
+// frame asked it four or five times, about a seventh of the console frame on two threads.
+int hardware_threads() {
+  static const int n = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return n;
+}
+
 bool sphere_outside(const std::array<glm::vec4, 6>& planes, const BoundingSphere& s) {
   for (const glm::vec4& p : planes) {
     if (glm::dot(glm::vec3(p), s.center) + p.w < -s.radius) return true;
@@ -136,10 +144,7 @@ struct Renderer::Impl {
   std::vector<TileScratch> tile_scratch;              // per pool slot: deferred shading's buffer
   std::vector<Band> bands;
 
-  int thread_count() const {
-    const int hw = std::max(1u, std::thread::hardware_concurrency());
-    return config.threads > 0 ? config.threads : hw;
-  }
+  int thread_count() const { return config.threads > 0 ? config.threads : hardware_threads(); }
 
   void reset_pool() { pool.resize(thread_count()); }
 
