@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <condition_variable>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -13,6 +14,7 @@
 #include <cstring>
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -164,6 +166,7 @@ struct PresentOutcome {
 class Demo {
  public:
   explicit Demo(DemoOptions& o) : o_(o) {}
+  ~Demo() { stop_presenting(); }
   int run();
 
  private:
@@ -173,7 +176,10 @@ class Demo {
   void render_frame(FrameSlot& slot);
   void draw_hud();
   void start_present(FrameSlot& slot, bool must_deliver);
-  bool finish_present();  // joins the presenting thread; false when output failed
+  bool finish_present();  // waits for the frame being presented; false when output failed
+  void present_loop();    // the presenting thread
+  void present(const ImageView& view, bool must_deliver);
+  void stop_presenting();
   bool quit_signalled() const { return term_ && term_->quit_requested(); }
   void hold_last_frame();
   void print_statistics(double seconds) const;
@@ -198,7 +204,15 @@ class Demo {
   bool resize_ = false, invalidate_ = false;
 
   FrameSlot slots_[2];
+  // The presenting thread, one for the run (a thread per frame cost about 57 us of creating and
+  // joining here, and an allocation, every frame), and its hand-off: the frame to present and
+  // whether it must be delivered, under the mutex.
   std::thread presenting_;
+  std::mutex present_mutex_;
+  std::condition_variable present_cv_;
+  bool job_ready_ = false, job_done_ = true, stop_presenting_ = false;
+  ImageView job_view_{};
+  bool job_must_deliver_ = false;
   bool in_flight_ = false;
   PresentOutcome outcome_;
   const FrameSlot* last_presented_ = nullptr;
@@ -327,28 +341,68 @@ void Demo::draw_hud() {
   presenter_->draw_text(0, 0, line, kHudFg, kHudBg);
 }
 
-// Presents the slot on a thread of its own while the caller renders the next frame. A frame that
-// must be delivered (the last one) is retried while the terminal is too busy to take it.
+// Presents the slot on the presenting thread while the caller renders the next frame.
 void Demo::start_present(FrameSlot& slot, bool must_deliver) {
   in_flight_ = true;
-  const ImageView view = slot.view();
   last_presented_ = &slot;
-  presenting_ = std::thread([this, view, must_deliver] {
-    const auto t0 = Clock::now();
-    PresentResult r = presenter_->present(view, kOutFd);
-    while (must_deliver && r == PresentResult::Dropped && !quit_signalled()) {
-      pollfd pfd{kOutFd, POLLOUT, 0};
-      ::poll(&pfd, 1, 100);
-      r = presenter_->present(view, kOutFd);
-    }
-    while (must_deliver && r == PresentResult::Pending && !quit_signalled() && !presenter_->flush(kOutFd, 100)) {
-    }
-    outcome_ = {r, presenter_->last_errno(), std::chrono::duration<double, std::milli>(Clock::now() - t0).count()};
-  });
+  if (!presenting_.joinable()) presenting_ = std::thread([this] { present_loop(); });
+  {
+    const std::lock_guard<std::mutex> lock(present_mutex_);
+    job_view_ = slot.view();
+    job_must_deliver_ = must_deliver;
+    job_ready_ = true;
+    job_done_ = false;
+  }
+  present_cv_.notify_all();
+}
+
+void Demo::present_loop() {
+  std::unique_lock<std::mutex> lock(present_mutex_);
+  for (;;) {
+    present_cv_.wait(lock, [this] { return job_ready_ || stop_presenting_; });
+    if (!job_ready_) return;
+    job_ready_ = false;
+    const ImageView view = job_view_;
+    const bool must_deliver = job_must_deliver_;
+    lock.unlock();
+    present(view, must_deliver);
+    lock.lock();
+    job_done_ = true;
+    present_cv_.notify_all();
+  }
+}
+
+// A frame that must be delivered (the last one) is retried while the terminal is too busy to take it.
+void Demo::present(const ImageView& view, bool must_deliver) {
+  const auto t0 = Clock::now();
+  PresentResult r = presenter_->present(view, kOutFd);
+  while (must_deliver && r == PresentResult::Dropped && !quit_signalled()) {
+    pollfd pfd{kOutFd, POLLOUT, 0};
+    ::poll(&pfd, 1, 100);
+    r = presenter_->present(view, kOutFd);
+  }
+  while (must_deliver && r == PresentResult::Pending && !quit_signalled() && !presenter_->flush(kOutFd, 100)) {
+  }
+  outcome_ = {r, presenter_->last_errno(), std::chrono::duration<double, std::milli>(Clock::now() - t0).count()};
+}
+
+// Waits for the frame in flight, then ends the presenting thread.
+void Demo::stop_presenting() {
+  if (!presenting_.joinable()) return;
+  {
+    std::unique_lock<std::mutex> lock(present_mutex_);
+    present_cv_.wait(lock, [this] { return job_done_; });
+    stop_presenting_ = true;
+  }
+  present_cv_.notify_all();
+  presenting_.join();
 }
 
 bool Demo::finish_present() {
-  if (presenting_.joinable()) presenting_.join();
+  {
+    std::unique_lock<std::mutex> lock(present_mutex_);
+    present_cv_.wait(lock, [this] { return job_done_; });
+  }
   if (!in_flight_) return !output_failed_;
   in_flight_ = false;
   last_present_ms_ = outcome_.ms;
@@ -457,7 +511,7 @@ int Demo::run() {
         if (invalidate_) presenter_->invalidate();
         resize_ = invalidate_ = false;
       }
-      // The slot was presented two frames ago; that thread was joined before the last start.
+      // The slot was presented two frames ago; that frame was finished before the last start.
       render_frame(slots_[cur]);
       test_failure_hook(frames_);
       if (!finish_present()) break;
@@ -492,9 +546,10 @@ int Demo::run() {
     }
     if (o_.hold && delivered) hold_last_frame();
   } catch (const std::exception& e) {
-    if (presenting_.joinable()) presenting_.join();
+    stop_presenting();
     error = e.what();
   }
+  stop_presenting();
   const bool signalled = quit_signalled();
   if (term_) term_->restore();
   if (!error.empty() || !output_error_.empty()) {
