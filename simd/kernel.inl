@@ -530,17 +530,17 @@ template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTarget& rt, const TileRect& rect,
                    bool full_tile, RasterCounters& counters, DeferredTile* d) {
   if constexpr (Tex != TexFilter::None) {  // (only textured draws defer: raster_tile)
-    if (d && !leaves_number(t, full_tile)) {
-      LeaveValues<Mode, Tex, Perspective, PointLights> out(ds, t, *d, rect);
-      walk_blocks(t, rt, rect, counters, out);
-      return;
-    }
     if (d) {
-      if (d->count == kDeferredTriangles) shade_deferred<Mode, Tex, Perspective, PointLights>(ds, rt, rect, *d);
-      d->triangles[d->count] = &t;
-      LeaveNumber out{*d, rect, vi_set1(static_cast<int32_t>(d->count + kFirstNumber))};
-      ++d->count;
-      walk_spans(t, rt, rect, full_tile, counters, out);
+      if (leaves_number(t, full_tile)) {
+        if (d->count == kDeferredTriangles) shade_deferred<Mode, Tex, Perspective, PointLights>(ds, rt, rect, *d);
+        d->triangles[d->count] = &t;
+        LeaveNumber out{*d, rect, vi_set1(static_cast<int32_t>(d->count + kFirstNumber))};
+        ++d->count;
+        walk_spans(t, rt, rect, full_tile, counters, out);
+      } else {
+        LeaveValues<Mode, Tex, Perspective, PointLights> out(ds, t, *d, rect);
+        walk_blocks(t, rt, rect, counters, out);
+      }
       return;
     }
   }
