@@ -134,7 +134,11 @@ void raster_tile_scalar(const TileWork& work, RasterCounters& counters) {
   for (int b = 0; b < work.bin_count; ++b) {
     const BinRange& bin = work.bins[b];
     for (uint32_t i = 0; i < bin.count; ++i) {
-      if (i + 8 < bin.count) __builtin_prefetch(binned_triangle(bin.arena, bin.refs[i + 8]));  // see kernel.inl
+      if (i + 16 < bin.count) {  // as the SIMD kernels do (kernel.inl)
+        const std::byte* next = reinterpret_cast<const std::byte*>(binned_triangle(bin.arena, bin.refs[i + 16]));
+        __builtin_prefetch(next);
+        __builtin_prefetch(next + 63);
+      }
       const ScreenTriangle* t = binned_triangle(bin.arena, bin.refs[i]);
       const DrawState* ds = &work.draws[t->draw];
       if (ds != last_state) {
