@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
@@ -20,6 +21,7 @@
 
 #include <glm/gtc/matrix_inverse.hpp>
 
+#include "pipeline/band_rows.h"
 #include "pipeline/fixed_point.h"
 #include "pipeline/lines.h"
 #include "pipeline/primitive_stage.h"
@@ -39,7 +41,8 @@ constexpr std::size_t kSmallFrameTriangles = 20'000;
 constexpr std::size_t kVertexBlock = 8192;
 
 // Frames with few triangles on several threads are banded: the tile rows are dealt out to the
-// workers (row r to band r % n) and each worker draws its band start to finish: every vertex (into
+// workers (by what they cost in the frame before, BandRows) and each worker draws its band start
+// to finish: every vertex (into
 // its own buffer), then setup and binning of the triangles that reach its rows, then its tiles. Only
 // the culling is shared: the triangles are cut into n slices (shares), each culled once, by
 // whichever worker takes it, into a list per band of the triangles that reach that band's rows
@@ -143,6 +146,10 @@ struct Renderer::Impl {
   std::vector<std::vector<BinRange>> thread_ranges;  // per pool slot: the tile being rastered's bins
   std::vector<TileScratch> tile_scratch;              // per pool slot: deferred shading's buffer
   std::vector<Band> bands;
+  BandRows band_rows;  // which band draws each tile row
+  // The most bin entries and arena bytes the bands of one banded frame have used together: any
+  // band may be dealt nearly all of a frame's rows, so each keeps room for that much.
+  std::size_t banded_entries = 0, banded_arena = 0;
 
   int thread_count() const { return config.threads > 0 ? config.threads : hardware_threads(); }
 
@@ -448,7 +455,11 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
       for (std::size_t t = 0; t < n; ++t) bands[s].lists[i * n + t].reserve(tris * (s + 1) / n - tris * s / n);
     }
   }
+  band_rows.deal(grid.tiles_y, band_count);
+  const uint16_t* row_table = band_rows.table();
   std::atomic<std::size_t> next_share{0}, shares_done{0};
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point frame_start = Clock::now();
   pool.run([&] {
     pool.for_each(n, [&](std::size_t b, int slot) {
       Band& band = bands[b];
@@ -458,7 +469,7 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
       auto params = [&](std::size_t i) {
         PrimitiveStageParams pp = instances[i].primitive;
         pp.vertices = &band.vertices[i];
-        pp.band = TileBand{static_cast<int>(b), band_count};
+        pp.band = TileBand{static_cast<int>(b), band_count, row_table};
         return pp;
       };
       for (std::size_t i = 0; i < instances.size(); ++i) {
@@ -483,6 +494,7 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
         shares_done.fetch_add(1, std::memory_order_release);
       }
       while (shares_done.load(std::memory_order_acquire) < n) std::this_thread::yield();
+      const Clock::time_point rows_start = Clock::now();
       for (std::size_t i = 0; i < instances.size(); ++i) {
         if (!instances[i].visible) continue;
         PrimitiveStageParams pp = params(i);
@@ -494,7 +506,10 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
         }
       }
       band.bins.finalize(tiles);
-      for (int ty = static_cast<int>(b); ty < grid.tiles_y; ty += band_count) {
+      for (int ty = 0; ty < grid.tiles_y; ++ty) {
+        if (row_table[ty] != b) continue;
+        uint64_t entries = 0, shaded = 0;
+        int drawn = 0;
         for (int tx = 0; tx < grid.tiles_x; ++tx) {
           const int t = ty * grid.tiles_x + tx;
           const BinRange range = band.bins.range(t);
@@ -505,10 +520,26 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
           raster(work, counters);
           tile_counters[t] = counters;
           clean[t] = range.count == 0;
+          entries += range.count;
+          shaded += counters.pixels_shaded;
+          ++drawn;
         }
+        band_rows.record(ty, entries, shaded, drawn);
       }
+      const std::chrono::duration<double> before = rows_start - frame_start, rows = Clock::now() - rows_start;
+      band_rows.record_band(static_cast<int>(b), before.count(), rows.count());
     });
   });
+  std::size_t entries = 0, arena = 0;
+  for (std::size_t b = 0; b < n; ++b) {
+    entries += bands[b].bins.entry_count();
+    arena += bands[b].bins.arena_used();
+  }
+  if (entries > banded_entries || arena > banded_arena) {  // (a frame that grew something already)
+    banded_entries = std::max(banded_entries, entries);
+    banded_arena = std::max(banded_arena, arena);
+    for (Band& band : bands) band.bins.reserve(banded_entries, banded_arena);
+  }
 }
 
 Renderer::Renderer(const RendererConfig& config) : impl_(std::make_unique<Impl>()) {

@@ -587,6 +587,42 @@ TEST_P(BackendBitExact, BandedFramesOfSeveralInstancesMatchOneThread) {
   }
 }
 
+// After its first frame a banded frame deals the tile rows by what they cost in the frame before
+// (BandRows), not in turn, so the rows of a band change from frame to frame and are often next to
+// each other: a triangle must still reach every band with a row of its box once (cull_for_bands).
+// One renderer per configuration draws a turning model frame after frame, and every frame must
+// match the one-thread frame: bytes, triangle fates and bin entries. (spot close up has triangles
+// over several rows, dealt to the bands in any pattern.)
+TEST_P(BackendBitExact, BandedFramesDealtByCostMatchOneThread) {
+  const Backend b = GetParam();
+  const int frames = quick_mode() ? 3 : 8;
+  for (const char* name : {"spot-console", "spot-close", "bunny-1080p"}) {
+    const bool close = std::string(name) == "spot-close";
+    const SceneSpec spec = reduced(*find_scene(close ? "spot-console" : name));
+    for (const int threads : {2, 3, 4}) {
+      for (const int tile : {16, 32}) {
+        Renderer one(RendererConfig{Backend::Scalar, 1, tile}), banded(RendererConfig{b, threads, tile});
+        Framebuffer ref(spec.width, spec.height), got(spec.width, spec.height);
+        for (int frame = 0; frame < frames; ++frame) {
+          Scene scene = builder().build(spec, 11 * frame);
+          if (close) scene.camera.look_at({0.0f, 0.1f, 0.6f}, {0.0f, 0.0f, 0.0f}, {0.0f, 1.0f, 0.0f});
+          RenderSettings st;
+          st.shading = spec.shading;
+          FrameStats s1, sn;
+          one.render(scene, st, ref, &s1);
+          banded.render(scene, st, got, &sn);
+          const std::string what = std::string(name) + ", " + backend_name(b) + ", " + std::to_string(threads) +
+                                   " threads, tile " + std::to_string(tile) + ", frame " + std::to_string(frame);
+          EXPECT_TRUE(compare_buffers(ref, got).empty()) << what;
+          expect_same_triangle_fates(sn, s1, what);
+          EXPECT_EQ(sn.bin_entries, s1.bin_entries) << what;
+          if (HasFailure()) return;
+        }
+      }
+    }
+  }
+}
+
 TEST_P(BackendBitExact, DeterministicAcrossRunsAndThreads) {
   const Backend b = GetParam();
   SceneSpec spec = *find_scene("bunny-1080p");

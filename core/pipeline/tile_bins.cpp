@@ -31,6 +31,12 @@ void ChunkBins::reset(int tile_count, std::size_t expected_triangles) {
   sorted_.clear();
 }
 
+void ChunkBins::reserve(std::size_t entries, std::size_t arena_bytes) {
+  entries_.reserve(entries);
+  sorted_.reserve(entries);
+  if (arena_.size() < arena_bytes) arena_.resize(arena_bytes);
+}
+
 void ChunkBins::grow(uint32_t bytes) {
   arena_.resize(std::max<std::size_t>(used_ + bytes, arena_.size() * 2 + 4096));
 }

@@ -20,18 +20,20 @@ struct TileGrid {
   TileRect rect(int tile) const;
 };
 
-// The tile rows r with r % count == index (all rows when count is 1).
+// The tile rows of band `index` of `count`: those rows[r] gives it (BandRows), or without a table
+// those with r % count == index (all rows when count is 1).
 struct TileBand {
   int index = 0, count = 1;
-  int mask = 0;  // count - 1 when count is a power of two, else -1
+  int mask = 0;                    // count - 1 when count is a power of two, else -1
+  const uint16_t* rows = nullptr;  // band of each tile row, when dealt by a table
 
   TileBand() = default;
-  TileBand(int band_index, int band_count)
-      : index(band_index), count(band_count), mask((band_count & (band_count - 1)) == 0 ? band_count - 1 : -1) {}
+  TileBand(int band_index, int band_count, const uint16_t* row_table = nullptr)
+      : index(band_index), count(band_count), mask((band_count & (band_count - 1)) == 0 ? band_count - 1 : -1), rows(row_table) {}
 
   // The band tile row r belongs to. (Asked for every triangle: for the usual power-of-two thread
   // counts a mask, not a division, which costs tens of cycles.)
-  int band_of(int r) const { return mask >= 0 ? r & mask : r % count; }
+  int band_of(int r) const { return rows ? rows[r] : mask >= 0 ? r & mask : r % count; }
   bool has_row(int r) const { return band_of(r) == index; }
 };
 
@@ -48,6 +50,10 @@ class alignas(64) ChunkBins {
   // case would touch memory no frame uses; it grows geometrically, so a scene stops allocating after
   // its first frames.
   void reset(int tile_count, std::size_t expected_triangles = 0);
+  // Room for `entries` bin entries and `arena_bytes` of triangles without allocating (after reset).
+  void reserve(std::size_t entries, std::size_t arena_bytes);
+  std::size_t entry_count() const { return entries_.size(); }
+  std::size_t arena_used() const { return used_; }
 
   // Room for one triangle of `bytes`; commit() keeps it, otherwise the next reserve reuses it.
   // (Inline: they run once per triangle, and the common case is a compare and an add.)
