@@ -313,8 +313,7 @@ void walk_spans(const ScreenTriangle& t, const RasterTarget& rt, const TileRect&
   const vi lanes = vi_lanes();
   const vf dz = vf_set1(t.depth.dx);
   uint64_t covered = 0, shaded = 0;
-  ScanlineWalk walk{};
-  if (!full_tile) scanline_walk_init(walk, t, y_begin);
+  ScanlineWalk walk = full_tile ? ScanlineWalk{} : scanline_walk_start(t, y_begin);
   for (int y = y_begin; y < y_end; ++y) {
     int xb = x_lo, xe = x_hi;
     if (!full_tile) {
@@ -331,11 +330,14 @@ void walk_spans(const ScreenTriangle& t, const RasterTarget& rt, const TileRect&
     uint32_t* overdraw = rt.overdraw ? rt.overdraw + static_cast<std::size_t>(y) * rt.stride : nullptr;
     covered += static_cast<uint64_t>(xe - xb);
     const vi vxb = vi_set1(xb), vxe = vi_set1(xe);
-    for (int gx = xb & ~(kLanes - 1); gx < xe; gx += kLanes) {
+    const int gx0 = xb & ~(kLanes - 1);
+    // fx = float(x - bx0) + 0.5 per lane, stepped by kLanes: every value is a half-integer far
+    // below 2^23, so each step is exact and fx has the same bits as computed afresh.
+    vf fx = vf_add(vf_from_vi(vi_sub(vi_add(vi_set1(gx0), lanes), vi_set1(t.bx0))), vf_set1(0.5f));
+    for (int gx = gx0; gx < xe; gx += kLanes, fx = vf_add(fx, vf_set1(static_cast<float>(kLanes)))) {
       const vi x = vi_add(vi_set1(gx), lanes);
       const vm inside = m_and(m_ge_i(x, vxb), m_lt_i(x, vxe));
       if (overdraw) store_i(overdraw + gx, count_lanes(inside, load_i(overdraw + gx)));
-      const vf fx = vf_add(vf_from_vi(vi_sub(x, vi_set1(t.bx0))), vf_set1(0.5f));
       const vf z = vf_add(zrow, vf_mul(dz, fx));
       const vf old_z = load_f(depth + gx);
       const vm pass = m_and(inside, m_gt_f(z, old_z));

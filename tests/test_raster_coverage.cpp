@@ -213,8 +213,7 @@ int check_walk(const TestTri& in, bool full_bbox, std::mt19937& rng) {
     if (++failures <= 3) ADD_FAILURE() << what;
   };
   std::vector<std::pair<int32_t, int32_t>> spans;
-  ScanlineWalk w{};
-  if (row0 < row1) scanline_walk_init(w, t, row0);
+  ScanlineWalk w = row0 < row1 ? scanline_walk_start(t, row0) : ScanlineWalk{};
   for (int32_t y = row0; y < row1; ++y) {
     int32_t b, en;
     scanline_walk_span(w, b, en);
@@ -244,8 +243,7 @@ int check_walk(const TestTri& in, bool full_bbox, std::mt19937& rng) {
   // Starting the walk on any row (as a tile below the top does) gives the same spans.
   if (row1 - row0 > 1) {
     const int32_t start = std::uniform_int_distribution<int32_t>(row0 + 1, row1 - 1)(rng);
-    ScanlineWalk w2{};
-    scanline_walk_init(w2, t, start);
+    ScanlineWalk w2 = scanline_walk_start(t, start);
     for (int32_t y = start; y < row1; ++y) {
       int32_t b, en;
       scanline_walk_span(w2, b, en);

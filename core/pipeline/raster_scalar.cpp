@@ -78,8 +78,7 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
   if (y_begin >= y_end || x_lo >= x_hi) return;
   const Plane* pl = t.planes();
   const int np = t.plane_count;
-  ScanlineWalk walk{};
-  if (!full_tile) scanline_walk_init(walk, t, y_begin);
+  ScanlineWalk walk = full_tile ? ScanlineWalk{} : scanline_walk_start(t, y_begin);
   float rows[kMaxAttributePlanes];
   for (int y = y_begin; y < y_end; ++y) {
     int xb = x_lo, xe = x_hi;
