@@ -41,12 +41,12 @@ constexpr std::size_t kSmallFrameTriangles = 20'000;
 constexpr std::size_t kVertexBlock = 8192;
 
 // Frames with few triangles on several threads are banded: the tile rows are dealt out to the
-// workers (by what they cost in the frame before, BandRows) and each worker draws its band start
-// to finish: every vertex (into
-// its own buffer), then setup and binning of the triangles that reach its rows, then its tiles. Only
-// the culling is shared: the triangles are cut into n slices (shares), each culled once, by
-// whichever worker takes it, into a list per band of the triangles that reach that band's rows
-// (cull_for_bands); a band sets up the triangles of its lists, share by share. So the vertex stage
+// workers (in turn, then by how the frame before went: BandRows) and each worker draws its band
+// start to finish: every vertex (into its own buffer), then setup and binning of the triangles that
+// reach its rows, then its tiles. Only the culling is shared: the triangles are cut into n slices
+// (shares), each culled once, by whichever worker takes it, into a list per band of the triangles
+// that reach that band's rows (cull_for_bands); a band sets up the triangles of its lists, share by
+// share. So the vertex stage
 // is repeated in every band, but apart from those short lists nothing one worker writes is read by
 // another; in the shared pipeline, moving vertices and set-up triangles between the cores' caches
 // cost more than the stages themselves (the primitive stage took as long on two threads as on one).
