@@ -147,8 +147,8 @@ struct Renderer::Impl {
   std::vector<TileScratch> tile_scratch;              // per pool slot: deferred shading's buffer
   std::vector<Band> bands;
   BandRows band_rows;  // which band draws each tile row
-  // The most bin entries and arena bytes the bands of one banded frame have used together: any
-  // band may be dealt nearly all of a frame's rows, so each keeps room for that much.
+  // The most bin entries and arena bytes a band of a banded frame can need, whichever rows it is
+  // dealt (see the end of render_banded); every band keeps room for that much.
   std::size_t banded_entries = 0, banded_arena = 0;
 
   int thread_count() const { return config.threads > 0 ? config.threads : hardware_threads(); }
@@ -530,11 +530,18 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
       band_rows.record_band(static_cast<int>(b), before.count(), rows.count());
     });
   });
-  std::size_t entries = 0, arena = 0;
+  // What this frame would need of one band dealt every row: all its bin entries (each belongs to
+  // the band of its tile), and every triangle set up (each is counted by one band, the pieces of a
+  // clipped one by band 0), plus one, as setup is handed room for a triangle before it knows
+  // whether it keeps it. Neither depends on the deal, so frames already seen never grow a band.
+  std::size_t entries = 0, triangles = 1;
+  uint32_t bytes = 0;
   for (std::size_t b = 0; b < n; ++b) {
     entries += bands[b].bins.entry_count();
-    arena += bands[b].bins.arena_used();
+    triangles += bands[b].stats.screen_triangles;
   }
+  for (const InstanceWork& w : instances) bytes = std::max(bytes, arena_triangle_bytes(w.primitive));
+  const std::size_t arena = triangles * bytes;
   if (entries > banded_entries || arena > banded_arena) {  // (a frame that grew something already)
     banded_entries = std::max(banded_entries, entries);
     banded_arena = std::max(banded_arena, arena);

@@ -57,7 +57,8 @@ TEST(BandRows, LaterFramesBalanceTheRecordedCost) {
 }
 
 // A band that took longer for the same cost (a slower or busier core) is dealt less; so is one that
-// took longer before its rows. Rows move only while that brings the last end forward.
+// took longer before its rows. Rows move only while that brings the last end forward, and the
+// times are smoothed over frames.
 TEST(BandRows, ASlowerBandGetsFewerRows) {
   auto rows_of = [](const BandRows& r, int band) {
     int count = 0;
@@ -83,6 +84,19 @@ TEST(BandRows, ASlowerBandGetsFewerRows) {
   late.deal(8, 2);
   EXPECT_EQ(rows_of(late, 0), 6);  // 1.5 ms against 1.5 ms
   EXPECT_EQ(rows_of(late, 1), 2);
+
+  // One frame in which a band starts late (its worker woken late) counts a quarter: band 1's 4 ms
+  // wait weighs 1 ms, so it keeps two rows instead of losing all four.
+  BandRows hiccup;
+  hiccup.deal(8, 2);
+  for (int frame = 0; frame < 2; ++frame) {
+    record_all(hiccup, std::vector<uint64_t>(8, 100));
+    hiccup.record_band(0, 0.0, 1e-3);
+    hiccup.record_band(1, frame == 1 ? 4e-3 : 0.0, 1e-3);
+    hiccup.deal(8, 2);
+  }
+  EXPECT_EQ(rows_of(hiccup, 0), 6);
+  EXPECT_EQ(rows_of(hiccup, 1), 2);
 }
 
 TEST(BandRows, TheSameCostsGiveTheSameDeal) {

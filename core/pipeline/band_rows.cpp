@@ -22,6 +22,9 @@ void BandRows::deal(int rows, int bands) {
         rate_[b] = rate_[b] > 0.0 ? 0.75 * rate_[b] + 0.25 * rate : rate;
       }
       if (rate_[b] > 0.0) sum += rate_[b], ++known;
+      // (The time before the rows too: one worker woken late must not give the next frame's rows
+      // all to the others.)
+      lead_[b] = lead_[b] < 0.0 ? before_[b] : 0.75 * lead_[b] + 0.25 * before_[b];
     }
     for (double& rate : rate_) {
       if (rate <= 0.0) rate = known ? sum / known : 1.0;
@@ -31,7 +34,7 @@ void BandRows::deal(int rows, int bands) {
     // with their band otherwise: a row's tiles that move to another core leave their colour and
     // depth in the first core's cache (dealing every frame afresh, largest first, cost spot-1080p
     // 3-9% on two evenly fast cores).
-    finish_.assign(before_.begin(), before_.end());
+    finish_.assign(lead_.begin(), lead_.end());
     for (std::size_t r = 0; r < n; ++r) finish_[band_[r]] += rate_[band_[r]] * static_cast<double>(cost_[r]);
     for (std::size_t moves = 0; moves < n; ++moves) {
       const std::size_t hi = static_cast<std::size_t>(std::max_element(finish_.begin(), finish_.end()) - finish_.begin());
@@ -53,6 +56,8 @@ void BandRows::deal(int rows, int bands) {
     }
   } else {
     rate_.assign(nb, 0.0);
+    lead_.assign(nb, -1.0);  // (none yet)
+    finish_.assign(nb, 0.0);  // (sized here: a steady-state frame allocates nothing)
     band_.resize(n);
     for (std::size_t r = 0; r < n; ++r) band_[r] = static_cast<uint16_t>(r % nb);
   }

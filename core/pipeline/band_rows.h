@@ -26,7 +26,8 @@ class BandRows {
 
   // Deals the rows of the next frame: `rows` tile rows to `bands` bands (at most 65,535). By what
   // record() and record_band() kept when the last frame had the same rows and bands and drew
-  // something; in turn otherwise. Then forgets the costs (a row the next frame skips costs 0).
+  // something (the times smoothed over the frames since the grid or band count last changed); in
+  // turn otherwise. Then forgets the costs (a row the next frame skips costs 0).
   void deal(int rows, int bands);
 
   // The band of each row, for the frame dealt last.
@@ -52,6 +53,7 @@ class BandRows {
   std::vector<uint64_t> cost_;
   std::vector<double> before_, rows_time_;  // this frame's, per band (record_band)
   std::vector<double> rate_;                // seconds per unit of cost, per band, smoothed over frames
+  std::vector<double> lead_;                // seconds before the rows, per band, smoothed likewise
   std::vector<double> finish_;              // the deal's estimate, per band
   int bands_ = 0;
   bool by_cost_ = false;

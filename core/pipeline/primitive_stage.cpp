@@ -97,7 +97,7 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
   const VertexBuffer& vb = *p.vertices;
   FrameStats& st = *out.stats;
   const int nvar = p.layout.count;
-  Emitter em{p, out, {}, screen_triangle_bytes(nvar + (p.flat_lighting ? 1 : 0))};
+  Emitter em{p, out, {}, arena_triangle_bytes(p)};
   SetupParams sp = p.setup;
   float flat_k[3];
   if (p.flat_lighting) sp.constant = flat_k;

@@ -39,6 +39,12 @@ struct PrimitiveStageParams {
   const uint32_t* listed = nullptr;
 };
 
+// Bytes each ScreenTriangle of these draws takes in an arena (its varyings, and the face lighting
+// of flat shading).
+inline uint32_t arena_triangle_bytes(const PrimitiveStageParams& p) {
+  return screen_triangle_bytes(p.layout.count + (p.flat_lighting ? 1 : 0));
+}
+
 inline constexpr uint32_t kListedCounted = 1u << 31;  // this band counts the triangle's outcome
 inline constexpr uint32_t kListedClip = 1u << 30;     // the triangle is to be clipped
 inline constexpr uint32_t kListedIndex = kListedClip - 1;

@@ -53,7 +53,6 @@ class alignas(64) ChunkBins {
   // Room for `entries` bin entries and `arena_bytes` of triangles without allocating (after reset).
   void reserve(std::size_t entries, std::size_t arena_bytes);
   std::size_t entry_count() const { return entries_.size(); }
-  std::size_t arena_used() const { return used_; }
 
   // Room for one triangle of `bytes`; commit() keeps it, otherwise the next reserve reuses it.
   // (Inline: they run once per triangle, and the common case is a compare and an add.)
