@@ -5,8 +5,9 @@
 // whenever the model's detail falls unevenly on odd and even rows, or one core is slower (on the
 // virtual machine here one vCPU ran 20-35% slower than the other for minutes at a time). So after a
 // first frame dealt in turn, each frame moves rows from the band expected to end last to the one
-// expected to end first, expecting from the frame before: what each row cost (counted: bin entries
-// and shaded pixels, see kEntryCost) and how long each band took for its rows' cost and before them.
+// expected to end first, expecting from the frames before: what each row cost (counted: bin
+// entries, shaded pixels and drawn tiles, see kEntryCost) and how long each band took for its rows'
+// cost and before them.
 // Which band draws a row never changes the bytes: each tile is drawn by one band, with its
 // triangles in order.
 #include <cstdint>
