@@ -11,7 +11,7 @@ void BandRows::deal(int rows, int bands) {
     // Each band's time per unit of cost in the last frame, smoothed (one frame's timing is noisy,
     // and a rate that followed it would move rows back and forth). A band without a rate, which
     // drew nothing or was not timed, is taken to be as fast as the others.
-    std::vector<double>& band_cost = finish_;
+    std::vector<double>& band_cost = finish_;  // (its room, until the estimate below needs it)
     band_cost.assign(nb, 0.0);
     for (std::size_t r = 0; r < n; ++r) band_cost[band_[r]] += static_cast<double>(cost_[r]);
     double sum = 0.0;

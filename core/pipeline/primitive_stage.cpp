@@ -251,12 +251,8 @@ void cull_for_bands(const PrimitiveStageParams& p, std::size_t tri_begin, std::s
     const int row0 = std::max(first_centre_at_or_after(min_y), 0), row1 = std::min(first_centre_at_or_after(max_y), height);
     const int tr0 = std::min(row0, height - 1) >> shift, tr1 = row0 < row1 ? (row1 - 1) >> shift : tr0;
     lists[p.band.band_of(tr0)].push_back(index | kListedCounted);
-    if (!p.band.rows) {  // rows in turn: the next bands - 1 rows are the other bands'
-      for (int r = tr0 + 1; r <= tr1 && r < tr0 + bands; ++r) lists[p.band.band_of(r)].push_back(index);
-      continue;
-    }
-    // Dealt rows: once to each band any of its rows has (a band's list ends with this triangle
-    // once it has it), until every band has it.
+    // Then once to each other band any of its rows has (a band's list ends with this triangle once
+    // it has it), until every band has it: rows may be dealt in any pattern (BandRows).
     int listed = 1;
     for (int r = tr0 + 1; r <= tr1 && listed < bands; ++r) {
       std::vector<uint32_t>& list = lists[p.band.band_of(r)];
