@@ -46,10 +46,10 @@ constexpr std::size_t kVertexBlock = 8192;
 // reach its rows, then its tiles. Only the culling is shared: the triangles are cut into n slices
 // (shares), each culled once, by whichever worker takes it, into a list per band of the triangles
 // that reach that band's rows (cull_for_bands); a band sets up the triangles of its lists, share by
-// share. So the vertex stage
-// is repeated in every band, but apart from those short lists nothing one worker writes is read by
-// another; in the shared pipeline, moving vertices and set-up triangles between the cores' caches
-// cost more than the stages themselves (the primitive stage took as long on two threads as on one).
+// share. So the vertex stage is repeated in every band, but apart from those short lists nothing
+// one worker writes is read by another; in the shared pipeline, moving vertices and set-up
+// triangles between the cores' caches cost more than the stages themselves (the primitive stage
+// took as long on two threads as on one).
 // Measured on 2 threads (Scene/ benchmark, avx512): banded against shared, spot-console 0.237 ->
 // 0.183 ms, bunny-1080p 3.46 -> 2.80, spot-1080p 0.99 -> 0.87 (when every band still culled every
 // triangle); culling shared against culling in every band, bunny-1080p 2.57 -> 2.34, spot-console

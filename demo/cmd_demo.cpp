@@ -546,10 +546,9 @@ int Demo::run() {
     }
     if (o_.hold && delivered) hold_last_frame();
   } catch (const std::exception& e) {
-    stop_presenting();
     error = e.what();
   }
-  stop_presenting();
+  stop_presenting();  // (on either path: waits for the frame in flight before the terminal is restored)
   const bool signalled = quit_signalled();
   if (term_) term_->restore();
   if (!error.empty() || !output_error_.empty()) {
