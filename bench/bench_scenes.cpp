@@ -1,6 +1,7 @@
 // The canonical scenes (SCENES.md) frame by frame, a raster-only fill-rate sweep, per-stage timings
 // and the console presenter on the real spot-console frames. Families (for --benchmark_filter):
 //   Scene/<scene>/<backend>/threads:<n>   whole frames, the model turning one degree per iteration
+//                                         (counters vertex_ms, primitive_ms, raster_ms: FrameStats::stages)
 //   Fillrate/<backend>/px:<area>          raster only, right triangles of that many pixels, unlit
 //   FillrateShaded/<backend>/px:<area>    the same, textured and Phong-lit
 //   Stage/vertex/<model>/<sse2|avx2>, Stage/setup_bin/<model>[/band:0of2], Stage/raster/<model>/<backend>
@@ -59,6 +60,7 @@ void scene_frames(benchmark::State& state, const SceneSpec* spec, Backend backen
   renderer.render(scene, settings, fb, &stats);  // warm: buffers sized, pages touched
   int frame = 0;
   double triangles = 0, shaded = 0, drawn = 0, culled = 0, seconds = 0;
+  StageTimes stages;  // summed over the frames
   for (auto _ : state) {
     if (turns) scene.instances[0].transform.rotation_deg.y = static_cast<float>(frame % 360);
     ++frame;
@@ -71,6 +73,9 @@ void scene_frames(benchmark::State& state, const SceneSpec* spec, Backend backen
     shaded += double(stats.pixels_shaded);
     drawn += double(stats.drawn);
     culled += double(stats.culled_backface + stats.culled_outside + stats.culled_instance);
+    stages.vertex += stats.stages.vertex;
+    stages.primitive += stats.stages.primitive;
+    stages.raster += stats.stages.raster;
   }
   using C = benchmark::Counter;
   state.counters["ms_per_frame"] = C(seconds * 1e3, C::kAvgIterations);
@@ -78,6 +83,10 @@ void scene_frames(benchmark::State& state, const SceneSpec* spec, Backend backen
   state.counters["pixels_shaded/s"] = C(shaded, C::kIsRate);
   state.counters["drawn"] = C(drawn, C::kAvgIterations);
   state.counters["culled"] = C(culled, C::kAvgIterations);
+  // Where the frame's time goes (StageTimes: of the band that ended last in a banded frame).
+  state.counters["vertex_ms"] = C(stages.vertex, C::kAvgIterations);
+  state.counters["primitive_ms"] = C(stages.primitive, C::kAvgIterations);
+  state.counters["raster_ms"] = C(stages.raster, C::kAvgIterations);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -58,6 +58,9 @@ constexpr std::size_t kVertexBlock = 8192;
 // 14.2 banded and 13.4 shared (4 interleaved rounds). Triangles x threads up to this:
 constexpr std::size_t kBandedMaxTriangleWork = 1u << 18;  // 262,144: 131k triangles on 2 threads
 
+using Clock = std::chrono::steady_clock;
+double ms_between(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
+
 struct InstanceWork {
   const ModelInstance* instance = nullptr;
   bool visible = false;
@@ -77,6 +80,7 @@ struct Band {
   std::vector<VertexBuffer> vertices;
   ChunkBins bins;
   FrameStats stats;
+  double vertex_end = 0, primitive_end = 0, raster_end = 0;  // ms from the frame's start
   // What the cull pass of share b (the b-th slice of each instance's triangles) found to reach each
   // band: lists[instance * band_count + band] (cull_for_bands).
   std::vector<std::vector<uint32_t>> lists;
@@ -175,7 +179,8 @@ struct Renderer::Impl {
   void render_shared(const Scene& scene, const TileGrid& grid, Framebuffer& fb, bool parallel, std::size_t total_tris,
                      FrameStats& stats);
   // Banded frames (see kBandedMaxTriangleWork): each worker draws its own rows start to finish.
-  void render_banded(const Scene& scene, const TileGrid& grid, Framebuffer& fb, int band_count, std::size_t total_tris);
+  void render_banded(const Scene& scene, const TileGrid& grid, Framebuffer& fb, int band_count, std::size_t total_tris,
+                     StageTimes& times);
 };
 
 int Renderer::Impl::tile_size(int width, int height) const {
@@ -298,7 +303,10 @@ void Renderer::Impl::prepare(const Scene& scene, const RenderSettings& settings,
 }
 
 void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, Framebuffer& fb, FrameStats& stats) {
+  const Clock::time_point start = Clock::now();
   prepare(scene, settings, fb, stats);
+  const Clock::time_point prepared = Clock::now();
+  stats.stages.prepare = ms_between(start, prepared);
   const int threads = thread_count();
 
   std::size_t total_tris = 0;
@@ -315,7 +323,7 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
   const bool banded = parallel && total_tris * static_cast<std::size_t>(threads) <= kBandedMaxTriangleWork &&
                       settings.primitives == PrimitiveMode::Triangles && grid.tiles_y >= threads;
   if (banded) {
-    render_banded(scene, grid, fb, threads, total_tris);
+    render_banded(scene, grid, fb, threads, total_tris, stats.stages);
     for (std::size_t b = 0; b < static_cast<std::size_t>(threads); ++b) stats.add_geometry(bands[b].stats);
   } else {
     render_shared(scene, grid, fb, parallel, total_tris, stats);
@@ -327,6 +335,7 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
   }
 
   // 5: wireframe edges and points, serially in submission order (the same for every backend).
+  const Clock::time_point lines_start = Clock::now();
   if (settings.primitives == PrimitiveMode::Wireframe) {
     for (std::size_t c = 0; c < chunks.size(); ++c)
       for (const LineSegment& l : chunk_lines[c]) stats.pixels_shaded += draw_line_fixed(fb, l.x0, l.y0, l.x1, l.y1, settings.line_color);
@@ -340,6 +349,7 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
       }
     }
   }
+  if (settings.primitives != PrimitiveMode::Triangles) stats.stages.lines = ms_between(lines_start, Clock::now());
 }
 
 void Renderer::Impl::render_shared(const Scene& scene, const TileGrid& grid, Framebuffer& fb, bool parallel,
@@ -362,6 +372,8 @@ void Renderer::Impl::render_shared(const Scene& scene, const TileGrid& grid, Fra
   ensure_tile_scratch();
 
   const int tiles = grid.count();
+  Clock::time_point stage_end[4];
+  stage_end[0] = Clock::now();
   run(parallel, [&] {
     // 2: vertices
     auto vertex_blocks = [&](auto&& body) {
@@ -380,6 +392,7 @@ void Renderer::Impl::render_shared(const Scene& scene, const TileGrid& grid, Fra
     vertex_blocks([](InstanceWork& w, std::size_t b, std::size_t e) {
       run_vertex_stage(w.instance->model->mesh, w.vertex, b, e, w.vertices);
     });
+    stage_end[1] = Clock::now();
 
     // 3: primitives, each chunk into its own bins
     auto do_chunk = [&](std::size_t c) {
@@ -397,6 +410,7 @@ void Renderer::Impl::render_shared(const Scene& scene, const TileGrid& grid, Fra
     } else {
       for (std::size_t c = 0; c < chunks.size(); ++c) do_chunk(c);
     }
+    stage_end[2] = Clock::now();
 
     // 4: tiles, heaviest first so a big tile is not left for last
     tile_weight.assign(tiles, 0);
@@ -434,11 +448,15 @@ void Renderer::Impl::render_shared(const Scene& scene, const TileGrid& grid, Fra
       for (int i = 0; i < tiles; ++i) do_tile(static_cast<int>(tile_order[i]), 0);
     }
   });
+  stage_end[3] = Clock::now();
+  stats.stages.vertex = ms_between(stage_end[0], stage_end[1]);
+  stats.stages.primitive = ms_between(stage_end[1], stage_end[2]);
+  stats.stages.raster = ms_between(stage_end[2], stage_end[3]);
   for (const FrameStats& s : chunk_stats) stats.add_geometry(s);
 }
 
 void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Framebuffer& fb, int band_count,
-                                   std::size_t total_tris) {
+                                   std::size_t total_tris, StageTimes& times) {
   if (bands.size() < static_cast<std::size_t>(band_count)) bands.resize(static_cast<std::size_t>(band_count));
   const int tiles = grid.count();
   tile_counters.assign(tiles, RasterCounters{});
@@ -458,7 +476,6 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
   band_rows.deal(grid.tiles_y, band_count);
   const uint16_t* row_table = band_rows.table();
   std::atomic<std::size_t> next_share{0}, shares_done{0};
-  using Clock = std::chrono::steady_clock;
   const Clock::time_point frame_start = Clock::now();
   pool.run([&] {
     pool.for_each(n, [&](std::size_t b, int slot) {
@@ -480,6 +497,7 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
         vb.resize(mesh.vertex_count(), w.vertex.layout);
         run_vertex_stage(mesh, w.vertex, 0, mesh.vertex_count(), vb);
       }
+      band.vertex_end = ms_between(frame_start, Clock::now());
       // The cull pass, share by share, whoever is free taking the next (so no worker waits for one
       // that has not started); then, once every share is done, setup and binning of what each share
       // listed for this band, in share order, which is submission order.
@@ -506,6 +524,7 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
         }
       }
       band.bins.finalize(tiles);
+      band.primitive_end = ms_between(frame_start, Clock::now());
       for (int ty = 0; ty < grid.tiles_y; ++ty) {
         if (row_table[ty] != b) continue;
         uint64_t entries = 0, shaded = 0;
@@ -526,10 +545,18 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
         }
         band_rows.record(ty, entries, shaded, drawn);
       }
-      const std::chrono::duration<double> before = rows_start - frame_start, rows = Clock::now() - rows_start;
+      const Clock::time_point rows_end = Clock::now();
+      band.raster_end = ms_between(frame_start, rows_end);
+      const std::chrono::duration<double> before = rows_start - frame_start, rows = rows_end - rows_start;
       band_rows.record_band(static_cast<int>(b), before.count(), rows.count());
     });
   });
+  const Band* last = &bands[0];
+  for (std::size_t b = 1; b < n; ++b)
+    if (bands[b].raster_end > last->raster_end) last = &bands[b];
+  times.vertex = last->vertex_end;
+  times.primitive = last->primitive_end - last->vertex_end;
+  times.raster = last->raster_end - last->primitive_end;
   // What this frame would need of one band dealt every row: all its bin entries (each belongs to
   // the band of its tile), and every triangle set up (each is counted by one band, the pieces of a
   // clipped one by band 0), plus one, as setup is handed room for a triangle before it knows

@@ -102,19 +102,31 @@ int run_render(RenderOptions& o) {
   FrameStats stats;
   if (o.frames > 0) {
     std::vector<double> ms;
+    std::vector<StageTimes> stages;
     for (int k = 0; k < o.frames; ++k) {
       const Scene scene = build(k);
       const auto t0 = std::chrono::steady_clock::now();
       renderer.render(scene, settings, fb, &stats);
       ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      stages.push_back(stats.stages);
     }
-    std::vector<double> sorted = ms;
-    std::sort(sorted.begin(), sorted.end());
-    const double median = sorted.size() % 2 ? sorted[sorted.size() / 2]
-                                            : 0.5 * (sorted[sorted.size() / 2 - 1] + sorted[sorted.size() / 2]);
+    auto median_of = [](std::vector<double> v) {
+      std::sort(v.begin(), v.end());
+      return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+    };
+    const auto [fastest, slowest] = std::minmax_element(ms.begin(), ms.end());
     std::printf("%s %dx%d %s, %d threads, tile %d: %d frames, median %.3f ms, min %.3f ms, max %.3f ms\n",
                 spec ? spec->name.c_str() : o.model.c_str(), width, height, backend_name(renderer.backend()),
-                renderer.threads(), renderer.tile_size_for(width, height), o.frames, median, sorted.front(), sorted.back());
+                renderer.threads(), renderer.tile_size_for(width, height), o.frames, median_of(ms), *fastest, *slowest);
+    // With -v, also each stage's median over the frames (so they need not add up to the frame's median).
+    auto stage_median = [&](double StageTimes::*field) {
+      std::vector<double> v;
+      for (const StageTimes& t : stages) v.push_back(t.*field);
+      return median_of(v);
+    };
+    const StageTimes med{stage_median(&StageTimes::prepare), stage_median(&StageTimes::vertex), stage_median(&StageTimes::primitive),
+                         stage_median(&StageTimes::raster), stage_median(&StageTimes::lines)};
+    if (o.common.verbose) print_stages("stages (median ms):", med);
   } else {
     const Scene scene = build(o.frame);
     renderer.render(scene, settings, fb, &stats);
@@ -145,7 +157,7 @@ Command add_render_command(CLI::App& app) {
   cmd->add_option("--scene", o->scene, "Canonical scene: " + canonical_scene_list());
   cmd->add_option("--model", o->model, "An OBJ file, placed, lit and seen as the canonical scenes are");
   cmd->add_option("--frame", o->frame, "Frame k: the model turned k degrees about +Y")->check(CLI::Range(0, 1000000));
-  cmd->add_option("--frames", o->frames, "Render frames 0..N-1 and print median/min/max ms per frame")->check(CLI::Range(1, 1000000));
+  cmd->add_option("--frames", o->frames, "Render frames 0..N-1 and print median/min/max ms per frame (with -v, each stage's median too)")->check(CLI::Range(1, 1000000));
   cmd->add_option("--size", o->size, "Frame size WxH (default: the scene's)");
   cmd->add_option("--view", o->view, "What to write: color, depth or overdraw");
   cmd->add_option("--out", o->out, "PNG file to write");

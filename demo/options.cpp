@@ -20,7 +20,7 @@ void CommonOptions::add_to(CLI::App& cmd) {
   cmd.add_option("--threads", threads, "Worker threads (0 = every core)")->check(CLI::Range(0, 256));
   cmd.add_option("--tile-size", tile_size, "Tile side in pixels: 16, 32, 64 or 128 (0 = automatic)")
       ->check(CLI::IsMember({0, 16, 32, 64, 128}));
-  cmd.add_flag("-v,--verbose", verbose, "Print the frame statistics");
+  cmd.add_flag("-v,--verbose", verbose, "Print the frame statistics and the time of each stage");
 }
 
 RenderSettings CommonOptions::settings(ShadingMode scene_default) const {
@@ -80,6 +80,12 @@ void print_stats(const FrameStats& s) {
       (unsigned long long)s.dropped_degenerate, (unsigned long long)s.dropped_empty, (unsigned long long)s.drawn,
       (unsigned long long)s.screen_triangles, (unsigned long long)s.bin_entries, (unsigned long long)s.full_tile_entries,
       (unsigned long long)s.pixels_covered, (unsigned long long)s.pixels_shaded);
+  print_stages("stages (ms):", s.stages);
+}
+
+void print_stages(const char* title, const StageTimes& t) {
+  std::printf("%s prepare %.3f, vertex %.3f, primitive %.3f, raster %.3f, lines %.3f\n", title, t.prepare, t.vertex,
+              t.primitive, t.raster, t.lines);
 }
 
 }  // namespace tr::cli

@@ -22,5 +22,6 @@ struct CommonOptions {
 };
 
 void print_stats(const FrameStats& s);
+void print_stages(const char* title, const StageTimes& t);  // one line: each stage's milliseconds
 
 }  // namespace tr::cli

@@ -163,6 +163,11 @@ TEST(Cli, FramesPrintsOneTimingLine) {
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_EQ(r.out.find('\n'), r.out.size() - 1) << r.out;
   for (const char* word : {"3 frames", "median", "min", "max", "ms"}) EXPECT_NE(r.out.find(word), std::string::npos) << word << ": " << r.out;
+  // -v adds the last frame's statistics and each stage's median over the frames.
+  const Result v = run("render --scene spot-console --frames 3 -v");
+  ASSERT_EQ(v.code, 0) << v.out;
+  for (const char* line : {"\nstages (ms): prepare ", "\nstages (median ms): prepare "}) EXPECT_NE(v.out.find(line), std::string::npos) << line << v.out;
+  for (const char* word : {", vertex ", ", primitive ", ", raster ", ", lines "}) EXPECT_NE(v.out.find(word), std::string::npos) << word << v.out;
 }
 
 // A model whose material names a missing texture renders with its Kd colour and a warning line.

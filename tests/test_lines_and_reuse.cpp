@@ -2,8 +2,10 @@
 // tiles it knows are clear) giving exactly the bytes of a fresh one.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <set>
+#include <string>
 #include <utility>
 
 #include "pipeline/lines.h"
@@ -84,6 +86,39 @@ TEST(FrameReuse, ReusedFramebufferEqualsFreshOne) {
     reused.color_row(reused.height() - 1)[reused.width() - 1] = pack_rgba(1, 2, 3);
     renderer.render(builder.build(spec, 200), settings, reused);
     EXPECT_TRUE(test::same_buffers(reused, fresh, &where)) << where;
+  }
+}
+
+// FrameStats::stages: every stage of a frame timed, none negative, together within the frame's
+// own time, on the shared pipeline (one thread), a banded frame (two) and a wireframe frame.
+TEST(StageTimes, EachStageIsTimedWithinTheFrame) {
+  SceneBuilder builder;
+  const Scene scene = builder.build(*find_scene("spot-console"), 30);
+  struct Case {
+    int threads;
+    PrimitiveMode primitives;
+  };
+  for (const Case c : {Case{1, PrimitiveMode::Triangles}, Case{2, PrimitiveMode::Triangles}, Case{2, PrimitiveMode::Wireframe}}) {
+    SCOPED_TRACE(std::to_string(c.threads) + " threads" + (c.primitives == PrimitiveMode::Wireframe ? ", wireframe" : ""));
+    Renderer renderer(RendererConfig{best_backend(), c.threads, 0});
+    RenderSettings settings;
+    settings.primitives = c.primitives;
+    Framebuffer fb(240, 134);
+    FrameStats st;
+    const auto t0 = std::chrono::steady_clock::now();
+    renderer.render(scene, settings, fb, &st);
+    const double frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const StageTimes& t = st.stages;
+    for (double ms : {t.prepare, t.vertex, t.primitive, t.raster, t.lines}) EXPECT_GE(ms, 0.0);
+    EXPECT_GT(t.vertex, 0.0);
+    EXPECT_GT(t.primitive, 0.0);
+    if (c.primitives == PrimitiveMode::Wireframe) {
+      EXPECT_GT(t.lines, 0.0);
+    } else {
+      EXPECT_GT(t.raster, 0.0);
+      EXPECT_EQ(t.lines, 0.0);
+    }
+    EXPECT_LE(t.prepare + t.vertex + t.primitive + t.raster + t.lines, frame_ms);
   }
 }
 

@@ -3,6 +3,19 @@
 
 namespace tr {
 
+// Where a frame's time went: wall-clock milliseconds of each stage of renderer.cpp. In the shared
+// pipeline the stages follow one another (each ends when its last worker does). In a banded frame
+// every worker runs them all for its own rows; the times are those of the band that ended last,
+// the frame's critical path (its primitive stage includes the wait for the other workers' shares of
+// the cull pass). They add up to a little less than the frame (the hand-offs between stages).
+struct StageTimes {
+  double prepare = 0;    // instance culling, draw states, buffers
+  double vertex = 0;     // transform, outcodes, projection and snapping of every vertex
+  double primitive = 0;  // early tests, clipping, setup, binning and sorting the bins
+  double raster = 0;     // the tiles: clear, coverage, depth, shading
+  double lines = 0;      // wireframe edges and points
+};
+
 // What happened to the triangles of one frame. Every submitted triangle lands in exactly one of
 // culled_instance, culled_backface, culled_outside, dropped_invalid, dropped_degenerate,
 // dropped_empty or drawn (a clipped triangle counts in `clipped` as well, and its pieces may be
@@ -24,6 +37,7 @@ struct FrameStats {
   uint64_t pixels_covered = 0;      // centres covered (before the depth test)
   uint64_t pixels_shaded = 0;       // fragments written
   uint64_t lines_drawn = 0;
+  StageTimes stages;
 
   void add_geometry(const FrameStats& o) {
     triangles_submitted += o.triangles_submitted;
