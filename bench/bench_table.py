@@ -3,7 +3,10 @@
 
 First the Scene/<scene>/<backend>/threads:<n> table: one row per scene and thread count, one column
 per backend, median ms per frame over the repetitions (the median aggregate when present, else the
-median of the runs). Then, for whichever families the file holds:
+median of the runs), and where those frames' time goes: the stage times of the best backend
+(FrameStats::stages, counters vertex_ms, primitive_ms and raster_ms), the stage that dominates, and
+the raster stage of each SIMD backend against the scalar one. Then, for whichever families the
+file holds:
   Scaling/triangles  ms per frame and ns per triangle against the triangle count, per backend and
                      thread count, the local growth exponent and notes where growth is not linear
   Scaling/pixels     the same against the frame size (ns per pixel)
@@ -78,8 +81,37 @@ def main(path, scene_only=False):
             v = medians.get((scene, b, threads))
             cells.append("-" if v is None else f"{v:.2f}")
         print(f"| {scene} | {threads} | " + " | ".join(cells) + " |")
+    print_scene_stages(data)
     print_other_families(data, scene_only)
     return 0
+
+
+STAGES = ["vertex_ms", "primitive_ms", "raster_ms"]
+
+
+def print_scene_stages(data):
+    med = median_fields(data, re.compile(r"^Scene/([^/]+)/([^/]+)/threads:(\d+)$"))
+    if not any(STAGES[0] in f for f in med.values()):
+        return False  # (a file from before the stage counters)
+    backends = sorted({b for _, b, _ in med}, key=backend_rank)
+    best, simd = backends[-1], [b for b in backends if b != "scalar"]
+    print(f"\nWhere the time goes: ms per frame of each stage ({best}; in a banded frame, the band that "
+          f"ended last), and the raster stage of each SIMD backend against the scalar reference's\n")
+    rows = []
+    for (scene, backend, threads), f in med.items():
+        if backend != best or STAGES[0] not in f:
+            continue
+        stages = [f.get(s) for s in STAGES]
+        dominant = STAGES[max(range(len(STAGES)), key=lambda i: stages[i] or 0)].removesuffix("_ms")
+        scalar = med.get((scene, "scalar", threads), {}).get("raster_ms")
+        ratios = []
+        for b in simd:
+            r = med.get((scene, b, threads), {}).get("raster_ms")
+            ratios.append(f"{scalar / r:.2f}x" if scalar and r else "-")
+        rows.append([scene, threads] + [fmt(v) for v in stages] + [dominant] + ratios)
+    table(["scene", "threads", "vertex", "primitive", "raster", "dominant"] + [f"scalar / {b} raster" for b in simd],
+          ["---", "---:", "---:", "---:", "---:", "---"] + ["---:"] * len(simd), rows)
+    return True
 
 
 # ---------------------------------------------------------------------------------------------
