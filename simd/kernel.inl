@@ -230,8 +230,11 @@ static inline __attribute__((always_inline)) void small_edge_functions(const Scr
 // fragments is `out`'s:
 //   out.block_row(fy)                     before the first fragments of a row of blocks (fy per lane)
 //   out.block(bx, by, fx, z, pass)        a kBlockW x kBlockH block at pixel (bx, by)
-//   out.span_row(fy)                      before the first fragments of a span (fy of its row)
-//   out.span(y, gx, fx, z, pass)          kLanes pixels of row y from the aligned x = gx
+//   out.span_row(y, fy)                   before the first fragments of a span (row y, fy of it)
+//   out.span(gx, fx, z, pass)             kLanes pixels of that row from the aligned x = gx
+// (A sink keeps what it needs of the row, its start in the buffers it writes: worked out per lane
+// group, those addresses would be read back from the draw's structures after every store, which
+// the compiler must assume may have changed them.)
 
 // The part of t's pixel box inside rect, [x_lo, x_hi) x [y_begin, y_end); false when it is empty.
 struct TileBox {
@@ -325,7 +328,7 @@ void walk_spans(const ScreenTriangle& t, const RasterTarget& rt, const TileRect&
     }
     const float fy = static_cast<float>(y - t.by0) + 0.5f;
     const vf zrow = vf_set1(t.depth.c + t.depth.dy * fy);
-    out.span_row(fy);
+    out.span_row(y, fy);
     float* depth = rt.depth + static_cast<std::size_t>(y) * rt.stride;
     uint32_t* overdraw = rt.overdraw ? rt.overdraw + static_cast<std::size_t>(y) * rt.stride : nullptr;
     covered += static_cast<uint64_t>(xe - xb);
@@ -344,7 +347,7 @@ void walk_spans(const ScreenTriangle& t, const RasterTarget& rt, const TileRect&
       if (!m_any(pass)) continue;
       store_f(depth + gx, blend_f(pass, old_z, z));
       shaded += static_cast<uint64_t>(m_count(pass));
-      out.span(y, gx, fx, z, pass);
+      out.span(gx, fx, z, pass);
     }
   }
   counters.pixels_covered += covered;
@@ -365,7 +368,7 @@ struct RowTerms {
   void block_row(vf fy) {  // lanes on different rows
     for (int i = 0; i < np; ++i) rows[i] = vf_add(vf_set1(pl[i].c), vf_mul(vf_set1(pl[i].dy), fy));
   }
-  void span_row(float fy) {
+  void span_row(int, float fy) {
     for (int i = 0; i < np; ++i) rows[i] = vf_set1(pl[i].c + pl[i].dy * fy);
   }
   void values(vf fx, vf z, vf* out) const {
@@ -377,21 +380,33 @@ struct RowTerms {
 template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 struct ShadeNow : RowTerms<Mode, Tex, Perspective, PointLights> {
   using F = Fragments<Mode, Tex, Perspective, PointLights>;
+  static constexpr bool kOneColour = Mode == ShadingMode::Unlit && Tex == TexFilter::None;
   const RasterTarget& rt;
+  uint32_t* color_row = nullptr;  // the current span's row
+  vi one_colour;                  // kOneColour: every fragment's
 
-  ShadeNow(const DrawState& d, const ScreenTriangle& t, const RasterTarget& r) : RowTerms<Mode, Tex, Perspective, PointLights>(d, t), rt(r) {}
+  ShadeNow(const DrawState& d, const ScreenTriangle& t, const RasterTarget& r)
+      : RowTerms<Mode, Tex, Perspective, PointLights>(d, t), rt(r), one_colour(vi_set1(static_cast<int32_t>(d.base_packed))) {}
   vi shade(vf fx, vf z, vm pass) const {
-    vf v[F::kStored];
-    this->values(fx, z, v);
-    return F::shade_values(this->ds, v, pass);
+    if constexpr (kOneColour) {
+      return one_colour;  // what shade_values gives, read from the draw once
+    } else {
+      vf v[F::kStored];
+      this->values(fx, z, v);
+      return F::shade_values(this->ds, v, pass);
+    }
   }
   void block(int bx, int by, vf fx, vf z, vm pass) {
     uint32_t* color = rt.color + static_cast<std::size_t>(by) * rt.stride + bx;
     const vi c = shade(fx, z, pass);
     store_block_i(color, rt.stride, blend_i(pass, load_block_i(color, rt.stride), c));
   }
-  void span(int y, int gx, vf fx, vf z, vm pass) {
-    uint32_t* color = rt.color + static_cast<std::size_t>(y) * rt.stride + gx;
+  void span_row(int y, float fy) {
+    color_row = rt.color + static_cast<std::size_t>(y) * rt.stride;
+    RowTerms<Mode, Tex, Perspective, PointLights>::span_row(y, fy);
+  }
+  void span(int gx, vf fx, vf z, vm pass) {
+    uint32_t* color = color_row + gx;
     const vi c = shade(fx, z, pass);
     store_i(color, blend_i(pass, load_i(color), c));
   }
@@ -440,10 +455,12 @@ struct LeaveNumber {
   DeferredTile& d;
   const TileRect& rect;
   vi number;
+  uint32_t* words = d.words;
+  std::ptrdiff_t row = 0;  // tile_offset(rect, x, y) - x for the current span's row y
 
-  void span_row(float) {}
-  void span(int y, int gx, vf, vf, vm pass) {
-    uint32_t* at = d.words + tile_offset(rect, gx, y);
+  void span_row(int y, float) { row = static_cast<std::ptrdiff_t>(tile_offset(rect, rect.x0, y)) - rect.x0; }
+  void span(int gx, vf, vf, vm pass) {
+    uint32_t* at = words + (row + gx);
     store_i(at, blend_i(pass, load_i(at), number));
   }
 };
