@@ -1,5 +1,5 @@
-// Bresenham lines in every octant, and a framebuffer reused across frames (the renderer skips
-// tiles it knows are clear) giving exactly the bytes of a fresh one.
+// Bresenham lines in every octant, a framebuffer reused across frames (the renderer skips tiles
+// it knows are clear) giving exactly the bytes of a fresh one, and the frame's stage times.
 #include <gtest/gtest.h>
 
 #include <chrono>
