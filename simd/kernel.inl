@@ -488,8 +488,12 @@ static inline bool leaves_number(const ScreenTriangle& t, bool full_tile) {
 // c + dy * fy are the same whether lanes share a row or not); its z is what it left in the depth
 // buffer, so 1/z is one division per vector whatever triangles its lanes belong to.
 template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
-void shade_deferred(const DrawState& ds, const RasterTarget& rt, const TileRect& rect, DeferredTile& d) {
+void shade_deferred(const DrawState& draw, const RasterTarget& rt, const TileRect& tile, DeferredTile& d) {
   using F = Fragments<Mode, Tex, Perspective, PointLights>;
+  // Copies: the colour and word stores would make the compiler read the tile's bounds and the
+  // draw's integers (texture size, light counts) again for every vector.
+  const TileRect rect = tile;
+  const DrawState ds = draw;
   const vi none = vi_set1(0), left = vi_set1(kValuesLeft), lanes = vi_lanes();
   alignas(64) uint32_t lane_words[kLanes];
   for (int y = rect.y0; y < rect.y1; ++y) {
