@@ -305,8 +305,7 @@ void Renderer::Impl::prepare(const Scene& scene, const RenderSettings& settings,
 void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, Framebuffer& fb, FrameStats& stats) {
   const Clock::time_point start = Clock::now();
   prepare(scene, settings, fb, stats);
-  const Clock::time_point prepared = Clock::now();
-  stats.stages.prepare = ms_between(start, prepared);
+  stats.stages.prepare = ms_between(start, Clock::now());
   const int threads = thread_count();
 
   std::size_t total_tris = 0;

@@ -119,14 +119,16 @@ int run_render(RenderOptions& o) {
                 spec ? spec->name.c_str() : o.model.c_str(), width, height, backend_name(renderer.backend()),
                 renderer.threads(), renderer.tile_size_for(width, height), o.frames, median_of(ms), *fastest, *slowest);
     // With -v, also each stage's median over the frames (so they need not add up to the frame's median).
-    auto stage_median = [&](double StageTimes::*field) {
-      std::vector<double> v;
-      for (const StageTimes& t : stages) v.push_back(t.*field);
-      return median_of(v);
-    };
-    const StageTimes med{stage_median(&StageTimes::prepare), stage_median(&StageTimes::vertex), stage_median(&StageTimes::primitive),
-                         stage_median(&StageTimes::raster), stage_median(&StageTimes::lines)};
-    if (o.common.verbose) print_stages("stages (median ms):", med);
+    if (o.common.verbose) {
+      auto stage_median = [&](double StageTimes::*field) {
+        std::vector<double> v;
+        for (const StageTimes& t : stages) v.push_back(t.*field);
+        return median_of(v);
+      };
+      print_stages("stages (median ms):", {stage_median(&StageTimes::prepare), stage_median(&StageTimes::vertex),
+                                           stage_median(&StageTimes::primitive), stage_median(&StageTimes::raster),
+                                           stage_median(&StageTimes::lines)});
+    }
   } else {
     const Scene scene = build(o.frame);
     renderer.render(scene, settings, fb, &stats);
