@@ -55,6 +55,13 @@ static inline int m_count(vm a) { return __builtin_popcount(static_cast<unsigned
 static inline vf blend_f(vm m, vf old_value, vf new_value) { return _mm256_blendv_ps(old_value, new_value, _mm256_castsi256_ps(m)); }
 static inline vi blend_i(vm m, vi old_value, vi new_value) { return _mm256_blendv_epi8(old_value, new_value, m); }
 static inline vi count_lanes(vm m, vi counts) { return _mm256_sub_epi32(counts, m); }
+// Lanes where a >= 0.
+static inline vm m_nonneg(vi a) { return _mm256_cmpgt_epi32(a, _mm256_set1_epi32(-1)); }
+// Lane I of a four-lane vector in every lane (the block walk keeps its three edges in one).
+template <int I> static inline vi vi_splat_lane(__m128i a) {
+  if constexpr (I == 0) return _mm256_broadcastd_epi32(a);
+  else return _mm256_broadcastd_epi32(_mm_shuffle_epi32(a, _MM_SHUFFLE(I, I, I, I)));
+}
 
 static inline vf load_f(const float* p) { return _mm256_load_ps(p); }
 static inline void store_f(float* p, vf a) { _mm256_store_ps(p, a); }

@@ -54,6 +54,13 @@ static inline int m_count(vm a) { return __builtin_popcount(static_cast<unsigned
 static inline vf blend_f(vm m, vf old_value, vf new_value) { return _mm512_mask_blend_ps(m, old_value, new_value); }
 static inline vi blend_i(vm m, vi old_value, vi new_value) { return _mm512_mask_blend_epi32(m, old_value, new_value); }
 static inline vi count_lanes(vm m, vi counts) { return _mm512_mask_add_epi32(counts, m, counts, _mm512_set1_epi32(1)); }
+// Lanes where a >= 0.
+static inline vm m_nonneg(vi a) { return _mm512_cmpgt_epi32_mask(a, _mm512_set1_epi32(-1)); }
+// Lane I of a four-lane vector in every lane (the block walk keeps its three edges in one).
+template <int I> static inline vi vi_splat_lane(__m128i a) {
+  if constexpr (I == 0) return _mm512_broadcastd_epi32(a);
+  else return _mm512_broadcastd_epi32(_mm_shuffle_epi32(a, _MM_SHUFFLE(I, I, I, I)));
+}
 
 static inline vf load_f(const float* p) { return _mm512_load_ps(p); }
 static inline void store_f(float* p, vf a) { _mm512_store_ps(p, a); }

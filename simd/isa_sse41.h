@@ -55,6 +55,10 @@ static inline vi blend_i(vm m, vi old_value, vi new_value) {
   return _mm_castps_si128(_mm_blendv_ps(_mm_castsi128_ps(old_value), _mm_castsi128_ps(new_value), _mm_castsi128_ps(m)));
 }
 static inline vi count_lanes(vm m, vi counts) { return _mm_sub_epi32(counts, m); }  // +1 where set
+// Lanes where a >= 0.
+static inline vm m_nonneg(vi a) { return _mm_cmpgt_epi32(a, _mm_set1_epi32(-1)); }
+// Lane I of a four-lane vector in every lane (the block walk keeps its three edges in one).
+template <int I> static inline vi vi_splat_lane(__m128i a) { return _mm_shuffle_epi32(a, _MM_SHUFFLE(I, I, I, I)); }
 
 static inline vf load_f(const float* p) { return _mm_load_ps(p); }
 static inline void store_f(float* p, vf a) { _mm_store_ps(p, a); }

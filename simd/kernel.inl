@@ -202,26 +202,37 @@ static inline bool takes_blocks(const ScreenTriangle& t, bool full_tile, int32_t
 }
 
 // make_edge_functions() for a triangle that takes_blocks(), in 32-bit integers and relative to the
-// centre of its box's first pixel (bx0, by0): edge i at that centre (c0), and its steps per pixel
-// in x and y. a * X + b * Y + c = a * (X - x_i) + b * (Y - y_i) - bias with c = -a * x_i - b * y_i -
-// bias, so these are the same integers. Within kSmallExtent every difference here is below 2^15 +
-// 2^8 (the box's first centre lies within a pixel of the vertices' range) and every product below
-// 2^29.1, and twice the area below 2^30.
-static inline __attribute__((always_inline)) void small_edge_functions(const ScreenTriangle& t, int32_t c0[3], int32_t step_x[3],
-                                                                       int32_t step_y[3]) {
-  // (Locals first: the outputs might alias the triangle as far as the compiler knows.)
-  const int32_t x[3] = {t.x[0], t.x[1], t.x[2]}, y[3] = {t.y[0], t.y[1], t.y[2]};
-  const int32_t ox = t.bx0 * kSubpixelOne + kSubpixelHalf, oy = t.by0 * kSubpixelOne + kSubpixelHalf;
-  const int32_t s = (x[1] - x[0]) * (y[2] - y[0]) > (x[2] - x[0]) * (y[1] - y[0]) ? 1 : -1;  // makes the interior positive
-  for (int i = 0; i < 3; ++i) {
-    const int j = i == 2 ? 0 : i + 1;
-    const int32_t dx = x[j] - x[i], dy = y[j] - y[i];
-    const int32_t a = -s * dy, b = s * dx;
-    const bool top_left = dy != 0 ? a > 0 : b > 0;
-    c0[i] = a * (ox - x[i]) + b * (oy - y[i]) - (top_left ? 0 : 1);
-    step_x[i] = a * kSubpixelOne;
-    step_y[i] = b * kSubpixelOne;
-  }
+// centre of its box's first pixel (bx0, by0), edge i in lane i (lane 3 is 0): edge i at that
+// centre (c0), and its steps per pixel in x and y. a * X + b * Y + c = a * (X - x_i) + b * (Y - y_i)
+// - bias with c = -a * x_i - b * y_i - bias, so these are the same integers. Within kSmallExtent
+// every difference here is below 2^15 + 2^8 (the box's first centre lies within a pixel of the
+// vertices' range) and every product below 2^29.1, and twice the area below 2^30.
+// (One edge per lane: the three edges' setup and their values at each block are a few vector
+// operations instead of a scalar sequence each, about 100 instructions a triangle fewer.)
+struct SmallEdges {
+  __m128i c0, step_x, step_y;
+};
+static inline __attribute__((always_inline)) SmallEdges small_edge_functions(const ScreenTriangle& t) {
+  const __m128i x = _mm_setr_epi32(t.x[0], t.x[1], t.x[2], 0), y = _mm_setr_epi32(t.y[0], t.y[1], t.y[2], 0);
+  // Edge i runs from vertex i to vertex j = i + 1 (mod 3).
+  const __m128i dx = _mm_sub_epi32(_mm_shuffle_epi32(x, _MM_SHUFFLE(3, 0, 2, 1)), x);
+  const __m128i dy = _mm_sub_epi32(_mm_shuffle_epi32(y, _MM_SHUFFLE(3, 0, 2, 1)), y);
+  // s makes the interior positive: a = -s * dy, b = s * dx.
+  const int32_t s = (t.x[1] - t.x[0]) * (t.y[2] - t.y[0]) > (t.x[2] - t.x[0]) * (t.y[1] - t.y[0]) ? 1 : -1;
+  const __m128i a = _mm_sign_epi32(dy, _mm_set1_epi32(-s)), b = _mm_sign_epi32(dx, _mm_set1_epi32(s));
+  // Top-left: dy != 0 ? a > 0 : b > 0; the other edges' centres on them are outside (bias 1).
+  const __m128i zero = _mm_setzero_si128();
+  const __m128i top_left = _mm_blendv_epi8(_mm_cmpgt_epi32(a, zero), _mm_cmpgt_epi32(b, zero), _mm_cmpeq_epi32(dy, zero));
+  const __m128i ox = _mm_set1_epi32(t.bx0 * kSubpixelOne + kSubpixelHalf), oy = _mm_set1_epi32(t.by0 * kSubpixelOne + kSubpixelHalf);
+  const __m128i c = _mm_add_epi32(_mm_mullo_epi32(a, _mm_sub_epi32(ox, x)), _mm_mullo_epi32(b, _mm_sub_epi32(oy, y)));
+  return {_mm_add_epi32(c, _mm_xor_si128(top_left, _mm_set1_epi32(-1))),  // - (top_left ? 0 : 1)
+          _mm_slli_epi32(a, kSubpixelBits), _mm_slli_epi32(b, kSubpixelBits)};
+}
+
+// Edge I's value at each lane's pixel of a block, less its value at the block's first pixel.
+template <int I>
+static inline vi lane_offsets(const SmallEdges& e, vi ldx, vi ldy) {
+  return vi_add(vi_mullo(ldx, vi_splat_lane<I>(e.step_x)), vi_mullo(ldy, vi_splat_lane<I>(e.step_y)));
 }
 
 // The fragments of triangle t inside rect that pass the early depth test, a vector at a time:
@@ -257,11 +268,9 @@ void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect
   // lane from the exact edge functions (top-left rule folded in) in 32-bit integers: relative to
   // the centre of pixel (bx0, by0) every term stays below 2^30, see kSmallExtent. The same pixel
   // set as the scanline walk (tests compare them), without its divisions.
-  int32_t c0[3], step_x[3], step_y[3];
-  small_edge_functions(t, c0, step_x, step_y);
-  vi lane_e[3];
+  const SmallEdges e = small_edge_functions(t);
   const vi ldx = block_lane_dx(), ldy = block_lane_dy();
-  for (int i = 0; i < 3; ++i) lane_e[i] = vi_add(vi_mullo(ldx, vi_set1(step_x[i])), vi_mullo(ldy, vi_set1(step_y[i])));
+  const vi lane_e0 = lane_offsets<0>(e, ldx, ldy), lane_e1 = lane_offsets<1>(e, ldx, ldy), lane_e2 = lane_offsets<2>(e, ldx, ldy);
   const vi vx_lo = vi_set1(x_lo), vx_hi = vi_set1(x_hi), vy_lo = vi_set1(y_begin), vy_hi = vi_set1(y_end);
   const std::ptrdiff_t stride = rt.stride;
   // Blocks sit on the multiples of the block size, except along a side where the triangle's
@@ -271,19 +280,25 @@ void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect
   // right or bottom edge, where rows and columns are padded; the aligned placement is kept there.)
   const int first_bx = x_hi - x_lo <= kBlockW && rect.x1 - rect.x0 >= kBlockW ? imin(x_lo, rect.x1 - kBlockW) : x_lo & ~(kBlockW - 1);
   const int first_by = y_end - y_begin <= kBlockH && rect.y1 - rect.y0 >= kBlockH ? imin(y_begin, rect.y1 - kBlockH) : y_begin & ~(kBlockH - 1);
-  for (int by = first_by; by < y_end; by += kBlockH) {
+  // The edges at each block's first pixel, stepped from block to block (exact: integers, and every
+  // block stepped to lies within the widened box of kSmallExtent).
+  const __m128i block_step_x = _mm_mullo_epi32(e.step_x, _mm_set1_epi32(kBlockW));
+  const __m128i block_step_y = _mm_mullo_epi32(e.step_y, _mm_set1_epi32(kBlockH));
+  __m128i row_edges = _mm_add_epi32(_mm_add_epi32(e.c0, _mm_mullo_epi32(e.step_x, _mm_set1_epi32(first_bx - t.bx0))),
+                                    _mm_mullo_epi32(e.step_y, _mm_set1_epi32(first_by - t.by0)));
+  for (int by = first_by; by < y_end; by += kBlockH, row_edges = _mm_add_epi32(row_edges, block_step_y)) {
     const vi y = vi_add(vi_set1(by), ldy);
     const vm rows_in = m_and(m_ge_i(y, vy_lo), m_lt_i(y, vy_hi));
     const vf fy = vf_add(vf_from_vi(vi_sub(y, vi_set1(t.by0))), vf_set1(0.5f));
     bool row_ready = false;
     vf zrow = vf_set1(0.0f);
-    for (int bx = first_bx; bx < x_hi; bx += kBlockW) {
+    __m128i edges = row_edges;
+    for (int bx = first_bx; bx < x_hi; bx += kBlockW, edges = _mm_add_epi32(edges, block_step_x)) {
       const vi x = vi_add(vi_set1(bx), ldx);
-      vm inside = m_and(rows_in, m_and(m_ge_i(x, vx_lo), m_lt_i(x, vx_hi)));
-      for (int i = 0; i < 3; ++i) {
-        const vi ev = vi_add(vi_set1(c0[i] + step_x[i] * (bx - t.bx0) + step_y[i] * (by - t.by0)), lane_e[i]);
-        inside = m_and(inside, m_ge_i(ev, vi_set1(0)));
-      }
+      // Inside all three edges: no sign bit in any of their values.
+      const vi ev = vi_or(vi_or(vi_add(vi_splat_lane<0>(edges), lane_e0), vi_add(vi_splat_lane<1>(edges), lane_e1)),
+                          vi_add(vi_splat_lane<2>(edges), lane_e2));
+      const vm inside = m_and(m_and(rows_in, m_nonneg(ev)), m_and(m_ge_i(x, vx_lo), m_lt_i(x, vx_hi)));
       if (!m_any(inside)) continue;
       if (!row_ready) {  // the row terms c + dy * fy, per lane (lanes sit on different rows)
         zrow = vf_add(vf_set1(t.depth.c), vf_mul(vf_set1(t.depth.dy), fy));
