@@ -130,18 +130,25 @@ struct Fragments {
   static constexpr int kStored = kTex + kLit > 0 ? kTex + kLit : 1;
   static_assert(kStored <= kDeferredValues);
 
-  // The values of kLanes fragments. row(i) gives plane i's row term (c + dy * fy) for each lane;
-  // recip is 1 / z (perspective) and unused otherwise.
+  // The values interpolated from a plane's row term: all but Flat's lighting factor (the constant
+  // plane of its draw). Value s comes from plane plane_of(ds, s).
+  static constexpr int kRowValues = Mode == ShadingMode::Flat ? kTex : kTex + kLit;
+  static inline int plane_of(const DrawState& ds, int s) {
+    if (s < kTex) return ds.uv_plane + s;
+    if constexpr (Mode == ShadingMode::Gouraud) return ds.light_plane + (s - kTex);
+    return s < kTex + 3 ? ds.normal_plane + (s - kTex) : ds.world_plane + (s - kTex - 3);
+  }
+
+  // The values of kLanes fragments. row(s, i) gives the row term (c + dy * fy) of value s, from
+  // plane i, for each lane; recip is 1 / z (perspective) and unused otherwise.
   template <class Row>
   static inline void interpolate(const DrawState& ds, const Plane* pl, const Row& row, vf fx, vf recip, vf* out) {
-    auto attr = [&](int i) {
-      const vf a = vf_add(row(i), vf_mul(vf_set1(pl[i].dx), fx));
-      return Perspective ? vf_mul(a, recip) : a;
+    auto affine = [&](int s) {
+      const int i = plane_of(ds, s);
+      return vf_add(row(s, i), vf_mul(vf_set1(pl[i].dx), fx));
     };
-    if constexpr (kTex > 0) {
-      out[0] = attr(ds.uv_plane);
-      out[1] = attr(ds.uv_plane + 1);
-    }
+    auto attr = [&](int s) { return Perspective ? vf_mul(affine(s), recip) : affine(s); };
+    for (int s = 0; s < kTex; ++s) out[s] = attr(s);
     vf* k = out + kTex;
     if constexpr (Mode == ShadingMode::Flat) {
       const Plane& f = pl[ds.light_plane];
@@ -149,12 +156,11 @@ struct Fragments {
       k[1] = vf_set1(f.dx);
       k[2] = vf_set1(f.dy);
     } else if constexpr (Mode == ShadingMode::Gouraud) {
-      for (int c = 0; c < 3; ++c) k[c] = attr(ds.light_plane + c);
+      for (int c = 0; c < 3; ++c) k[c] = attr(kTex + c);
     } else if constexpr (Mode == ShadingMode::Phong) {
-      const int np = ds.normal_plane;
-      for (int c = 0; c < 3; ++c) k[c] = vf_add(row(np + c), vf_mul(vf_set1(pl[np + c].dx), fx));
+      for (int c = 0; c < 3; ++c) k[c] = affine(kTex + c);  // (n/w: its length cancels, see shade_scalar.h)
       if constexpr (PointLights) {
-        for (int c = 0; c < 3; ++c) k[3 + c] = attr(ds.world_plane + c);
+        for (int c = 0; c < 3; ++c) k[3 + c] = attr(kTex + 3 + c);
       }
     }
   }
@@ -376,18 +382,26 @@ struct RowTerms {
   using F = Fragments<Mode, Tex, Perspective, PointLights>;
   const DrawState& ds;
   const Plane* pl;
-  int np;
-  vf rows[kMaxAttributePlanes];  // (not zeroed: a rep stos per small triangle measured 9% of sphere's raster)
+  // Only the values shading reads, one per value slot (the planes of other draws' data and Flat's
+  // constant plane are not evaluated). Not zeroed: a rep stos per small triangle measured 9% of
+  // sphere's raster.
+  vf rows[F::kRowValues > 0 ? F::kRowValues : 1];
 
-  RowTerms(const DrawState& d, const ScreenTriangle& t) : ds(d), pl(reinterpret_cast<const Plane*>(&t + 1)), np(t.plane_count) {}
+  RowTerms(const DrawState& d, const ScreenTriangle& t) : ds(d), pl(reinterpret_cast<const Plane*>(&t + 1)) {}
   void block_row(vf fy) {  // lanes on different rows
-    for (int i = 0; i < np; ++i) rows[i] = vf_add(vf_set1(pl[i].c), vf_mul(vf_set1(pl[i].dy), fy));
+    for (int s = 0; s < F::kRowValues; ++s) {
+      const Plane& p = pl[F::plane_of(ds, s)];
+      rows[s] = vf_add(vf_set1(p.c), vf_mul(vf_set1(p.dy), fy));
+    }
   }
   void span_row(int, float fy) {
-    for (int i = 0; i < np; ++i) rows[i] = vf_set1(pl[i].c + pl[i].dy * fy);
+    for (int s = 0; s < F::kRowValues; ++s) {
+      const Plane& p = pl[F::plane_of(ds, s)];
+      rows[s] = vf_set1(p.c + p.dy * fy);
+    }
   }
   void values(vf fx, vf z, vf* out) const {
-    F::interpolate(ds, pl, [this](int i) { return rows[i]; }, fx, F::recip_of(z), out);
+    F::interpolate(ds, pl, [this](int s, int) { return rows[s]; }, fx, F::recip_of(z), out);
   }
 };
 
@@ -543,7 +557,7 @@ void shade_deferred(const DrawState& draw, const RasterTarget& rt, const TileRec
           const Plane* pl = reinterpret_cast<const Plane*>(&t + 1);
           const float fy = static_cast<float>(y - t.by0) + 0.5f;
           const vf fx = vf_add(vf_from_vi(vi_sub(px, vi_set1(t.bx0))), vf_set1(0.5f));
-          F::interpolate(ds, pl, [pl, fy](int i) { return vf_set1(pl[i].c + pl[i].dy * fy); }, fx, recip, out);
+          F::interpolate(ds, pl, [pl, fy](int, int i) { return vf_set1(pl[i].c + pl[i].dy * fy); }, fx, recip, out);
           return m_eq_i(word, vi_set1(static_cast<int32_t>(n)));
         };
         if (!have) {
