@@ -91,7 +91,9 @@ void scene_frames(benchmark::State& state, const SceneSpec* spec, Backend backen
 
 // ---------------------------------------------------------------------------------------------
 // Helpers shared by the raster-only benchmarks: set up and bin screen triangles once, then time
-// only the backend's tile function over every tile.
+// only the backend's tile function over every tile that a frame of the renderer would draw: every
+// tile with triangles, and the others only the first time (after that they hold the clear, and the
+// renderer skips a tile that no triangle touches and that is still clear; see Framebuffer).
 
 struct PreparedFrame {
   TileScratch scratch;
@@ -100,15 +102,18 @@ struct PreparedFrame {
   std::vector<DrawState> draws;
   Framebuffer fb;
   uint64_t triangles = 0;
+  bool drawn = false;  // a frame has been drawn: the tiles without triangles are clear
 
   void raster(RasterTileFn fn, RasterCounters& counters) {
     const RasterTarget target{fb.color_row(0), fb.depth_row(0), nullptr, fb.stride()};
     for (int t = 0; t < grid.count(); ++t) {
       const BinRange range = bins.range(t);
+      if (range.count == 0 && drawn) continue;
       TileWork work{target, grid.rect(t), draws.data(), &range, range.count ? 1 : 0, pack_rgba(25, 25, 25), true};
       work.scratch = scratch.get();  // as the renderer gives every thread
       fn(work, counters);
     }
+    drawn = true;
   }
 };
 
