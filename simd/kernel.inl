@@ -235,6 +235,14 @@ static inline __attribute__((always_inline)) SmallEdges small_edge_functions(con
           _mm_slli_epi32(a, kSubpixelBits), _mm_slli_epi32(b, kSubpixelBits)};
 }
 
+// Where the blocks of `size` pixels (a power of two) covering [lo, hi) start along one axis of the
+// tile [r0, r1).
+template <int size>
+static inline int block_start(int lo, int hi, int r0, int r1) {
+  const int whole = (hi - lo + size - 1) & ~(size - 1);  // (hi > lo)
+  return r1 - r0 >= whole ? imin(lo, r1 - whole) : lo & ~(size - 1);
+}
+
 // Edge I's value at each lane's pixel of a block, less its value at the block's first pixel.
 template <int I>
 static inline vi lane_offsets(const SmallEdges& e, vi ldx, vi ldy) {
@@ -279,13 +287,13 @@ void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect
   const vi lane_e0 = lane_offsets<0>(e, ldx, ldy), lane_e1 = lane_offsets<1>(e, ldx, ldy), lane_e2 = lane_offsets<2>(e, ldx, ldy);
   const vi vx_lo = vi_set1(x_lo), vx_hi = vi_set1(x_hi), vy_lo = vi_set1(y_begin), vy_hi = vi_set1(y_end);
   const std::ptrdiff_t stride = rt.stride;
-  // Blocks sit on the multiples of the block size, except along a side where the triangle's
-  // pixels fit in one block: there the block starts at them (moved back inside the tile if it
-  // would leave it; another worker may be drawing the next tile), so a triangle of a few pixels
-  // is one block instead of up to four. (A tile narrower than a block only occurs at the frame's
-  // right or bottom edge, where rows and columns are padded; the aligned placement is kept there.)
-  const int first_bx = x_hi - x_lo <= kBlockW && rect.x1 - rect.x0 >= kBlockW ? imin(x_lo, rect.x1 - kBlockW) : x_lo & ~(kBlockW - 1);
-  const int first_by = y_end - y_begin <= kBlockH && rect.y1 - rect.y0 >= kBlockH ? imin(y_begin, rect.y1 - kBlockH) : y_begin & ~(kBlockH - 1);
+  // The blocks start at the box's first pixel, moved back when the last would leave the tile
+  // (another worker may be drawing the next one), so the fewest blocks the box's size allows cover
+  // it: a box of 4 x 4 pixels is 2 blocks of 4 x 2 instead of 4.4 on average on the multiples of
+  // the block size. (A tile narrower than those blocks only occurs at the frame's right or bottom
+  // edge, where rows and columns are padded; there they sit on the multiples.)
+  const int first_bx = block_start<kBlockW>(x_lo, x_hi, rect.x0, rect.x1);
+  const int first_by = block_start<kBlockH>(y_begin, y_end, rect.y0, rect.y1);
   // The edges at each block's first pixel, stepped from block to block (exact: integers, and every
   // block stepped to lies within the widened box of kSmallExtent).
   const __m128i block_step_x = _mm_mullo_epi32(e.step_x, _mm_set1_epi32(kBlockW));
