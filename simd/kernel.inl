@@ -346,7 +346,16 @@ void walk_spans(const ScreenTriangle& t, const RasterTarget& rt, const TileRect&
   const vf dz = vf_set1(t.depth.dx);
   uint64_t covered = 0, shaded = 0;
   ScanlineWalk walk = full_tile ? ScanlineWalk{} : scanline_walk_start(t, y_begin);
-  for (int y = y_begin; y < y_end; ++y) {
+  // The target, read once (the sink's stores would make the compiler read it again every row).
+  float* const depth_rows = rt.depth;
+  uint32_t* const overdraw_rows = rt.overdraw;
+  const std::ptrdiff_t stride = rt.stride;
+  // fx = float(x - bx0) + 0.5 and fy = float(y - by0) + 0.5 are half-integers far below 2^23, so
+  // stepping them (fx by whole lane groups from the lanes' values at x = 0, fy by rows) is exact
+  // and gives the same bits as computing them afresh.
+  const vf lane_fx = vf_add(vf_from_vi(vi_sub(lanes, vi_set1(t.bx0))), vf_set1(0.5f));
+  float fy = static_cast<float>(y_begin - t.by0) + 0.5f;
+  for (int y = y_begin; y < y_end; ++y, fy += 1.0f) {
     int xb = x_lo, xe = x_hi;
     if (!full_tile) {
       scanline_walk_span(walk, xb, xe);
@@ -355,17 +364,14 @@ void walk_spans(const ScreenTriangle& t, const RasterTarget& rt, const TileRect&
       xe = imin(xe, x_hi);
       if (xb >= xe) continue;
     }
-    const float fy = static_cast<float>(y - t.by0) + 0.5f;
     const vf zrow = vf_set1(t.depth.c + t.depth.dy * fy);
     out.span_row(y, fy);
-    float* depth = rt.depth + static_cast<std::size_t>(y) * rt.stride;
-    uint32_t* overdraw = rt.overdraw ? rt.overdraw + static_cast<std::size_t>(y) * rt.stride : nullptr;
+    float* depth = depth_rows + y * stride;
+    uint32_t* overdraw = overdraw_rows ? overdraw_rows + y * stride : nullptr;
     covered += static_cast<uint64_t>(xe - xb);
     const vi vxb = vi_set1(xb), vxe = vi_set1(xe);
     const int gx0 = xb & ~(kLanes - 1);
-    // fx = float(x - bx0) + 0.5 per lane, stepped by kLanes: every value is a half-integer far
-    // below 2^23, so each step is exact and fx has the same bits as computed afresh.
-    vf fx = vf_add(vf_from_vi(vi_sub(vi_add(vi_set1(gx0), lanes), vi_set1(t.bx0))), vf_set1(0.5f));
+    vf fx = vf_add(lane_fx, vf_set1(static_cast<float>(gx0)));
     for (int gx = gx0; gx < xe; gx += kLanes, fx = vf_add(fx, vf_set1(static_cast<float>(kLanes)))) {
       const vi x = vi_add(vi_set1(gx), lanes);
       const vm inside = m_and(m_ge_i(x, vxb), m_lt_i(x, vxe));
