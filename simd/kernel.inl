@@ -464,6 +464,10 @@ struct DeferredTile {
   float* values;                     // value plane k at values + k * kDeferredPlane
   const ScreenTriangle** triangles;  // the numbered triangles since the last shading pass
   uint32_t count;
+  // The tile's colour is still to be cleared (to clear_color): the next shading pass writes it
+  // where no fragment waits, see raster_tile.
+  bool clear_pending;
+  uint32_t clear_color;
 };
 constexpr uint32_t kValuesLeft = 1, kFirstNumber = 2;
 constexpr std::size_t kDeferredPlane = kDeferredPixels;  // floats per value plane
@@ -523,21 +527,18 @@ static inline bool leaves_number(const ScreenTriangle& t, bool full_tile) {
   return (area2 < 0 ? -area2 : area2) > 2 * kNumberArea * kSubpixelOne * kSubpixelOne;
 }
 
-// The second pass of a deferred tile: every pixel with a waiting fragment gets its colour, and its
-// word is cleared. A pixel's final colour is that of the last fragment to pass its depth test, so
-// shading only that one gives the same bytes as shading each fragment as it is drawn, with whole
-// vectors of pixels instead of a few lanes per triangle. Values a fragment did not leave are
-// interpolated here from its triangle's planes with the operations a draw uses (the row terms
-// c + dy * fy are the same whether lanes share a row or not); its z is what it left in the depth
-// buffer, so 1/z is one division per vector whatever triangles its lanes belong to.
-template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
-void shade_deferred(const DrawState& draw, const RasterTarget& rt, const TileRect& tile, DeferredTile& d) {
+// shade_deferred's pass over the tile; Clearing: the tile's colour has not been written since its
+// clear was put off, so pixels without a waiting fragment get the clear colour (a plain store
+// where the clear and the blend would have stored twice and loaded once).
+template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights, bool Clearing>
+void shade_waiting(const DrawState& draw, const RasterTarget& rt, const TileRect& tile, DeferredTile& d) {
   using F = Fragments<Mode, Tex, Perspective, PointLights>;
   // Copies: the colour and word stores would make the compiler read the tile's bounds and the
   // draw's integers (texture size, light counts) again for every vector.
   const TileRect rect = tile;
   const DrawState ds = draw;
   const vi none = vi_set1(0), left = vi_set1(kValuesLeft), lanes = vi_lanes();
+  const vi clear = vi_set1(static_cast<int32_t>(d.clear_color));
   alignas(64) uint32_t lane_words[kLanes];
   for (int y = rect.y0; y < rect.y1; ++y) {
     uint32_t* color = rt.color + static_cast<std::size_t>(y) * rt.stride;
@@ -547,7 +548,10 @@ void shade_deferred(const DrawState& draw, const RasterTarget& rt, const TileRec
       const std::size_t at = tile_offset(rect, x, y);
       const vi word = load_i(d.words + at);
       const vm waiting = m_lt_i(none, word);
-      if (!m_any(waiting)) continue;
+      if (!m_any(waiting)) {
+        if constexpr (Clearing) store_i(color + x, clear);
+        continue;
+      }
       const vm stored = m_eq_i(word, left);
       const vm todo = m_andnot(stored, waiting);
       vf values[F::kStored] = {};  // (always written below; this only tells the compiler so)
@@ -585,11 +589,28 @@ void shade_deferred(const DrawState& draw, const RasterTarget& rt, const TileRec
         }
       }
       const vi c = F::shade_values(ds, values, waiting);
-      store_i(color + x, blend_i(waiting, load_i(color + x), c));
+      store_i(color + x, blend_i(waiting, Clearing ? clear : load_i(color + x), c));
       store_i(d.words + at, none);
     }
   }
   d.count = 0;
+}
+
+// The second pass of a deferred tile: every pixel with a waiting fragment gets its colour, and its
+// word is cleared. A pixel's final colour is that of the last fragment to pass its depth test, so
+// shading only that one gives the same bytes as shading each fragment as it is drawn, with whole
+// vectors of pixels instead of a few lanes per triangle. Values a fragment did not leave are
+// interpolated here from its triangle's planes with the operations a draw uses (the row terms
+// c + dy * fy are the same whether lanes share a row or not); its z is what it left in the depth
+// buffer, so 1/z is one division per vector whatever triangles its lanes belong to.
+template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
+void shade_deferred(const DrawState& draw, const RasterTarget& rt, const TileRect& tile, DeferredTile& d) {
+  if (d.clear_pending) {
+    d.clear_pending = false;
+    shade_waiting<Mode, Tex, Perspective, PointLights, true>(draw, rt, tile, d);
+  } else {
+    shade_waiting<Mode, Tex, Perspective, PointLights, false>(draw, rt, tile, d);
+  }
 }
 
 template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
@@ -639,7 +660,8 @@ struct ShadeKernel {
 
 // A tile that no triangle touches is only written by its clear, so the clear streams past the
 // caches (no read for ownership; about half the memory traffic for the background of a frame).
-template <bool Streaming>
+// Colour and Depth: which buffers it clears (depth with the overdraw counts).
+template <bool Streaming, bool Colour, bool Depth>
 void clear_tile(const TileWork& w) {
   const vi color = vi_set1(static_cast<int32_t>(w.clear_color));
   const vf zero = vf_set1(0.0f);
@@ -650,13 +672,17 @@ void clear_tile(const TileWork& w) {
     const std::size_t row = static_cast<std::size_t>(y) * w.target.stride;
     for (int x = w.rect.x0; x < x_end; x += kLanes) {
       if constexpr (Streaming) {
-        stream_i(w.target.color + row + x, color);
-        stream_f(w.target.depth + row + x, zero);
-        if (w.target.overdraw) stream_i(w.target.overdraw + row + x, none);
+        if constexpr (Colour) stream_i(w.target.color + row + x, color);
+        if constexpr (Depth) {
+          stream_f(w.target.depth + row + x, zero);
+          if (w.target.overdraw) stream_i(w.target.overdraw + row + x, none);
+        }
       } else {
-        store_i(w.target.color + row + x, color);
-        store_f(w.target.depth + row + x, zero);
-        if (w.target.overdraw) store_i(w.target.overdraw + row + x, none);
+        if constexpr (Colour) store_i(w.target.color + row + x, color);
+        if constexpr (Depth) {
+          store_f(w.target.depth + row + x, zero);
+          if (w.target.overdraw) store_i(w.target.overdraw + row + x, none);
+        }
       }
     }
   }
@@ -666,10 +692,6 @@ void clear_tile(const TileWork& w) {
 }  // namespace
 
 void raster_tile(const TileWork& work, RasterCounters& counters) {
-  if (work.clear) {
-    if (work.bin_count == 0) clear_tile<true>(work);
-    else clear_tile<false>(work);
-  }
   // Deferred shading (see shade_deferred) for textured draws, where there is scratch for the tile.
   // Their texel fetches miss the caches and dominate a fragment's cost, and shading whole vectors
   // once per pixel pays for leaving what it needs; for untextured draws it does not (Stage/raster,
@@ -684,7 +706,24 @@ void raster_tile(const TileWork& work, RasterCounters& counters) {
     deferred_tile.words = reinterpret_cast<uint32_t*>(work.scratch);
     deferred_tile.values = reinterpret_cast<float*>(work.scratch + kDeferredWordBytes);
     deferred_tile.triangles = reinterpret_cast<const ScreenTriangle**>(work.scratch + kDeferredWordBytes + kDeferredValueBytes);
+    deferred_tile.clear_color = work.clear_color;
   }
+  // Where draws may defer, the colour clear is put off: the first shading pass writes the clear
+  // colour itself where no fragment waits, one plain store per pixel instead of the clear's store
+  // and the pass's load and store. A draw that writes colour as it goes (untextured) clears it
+  // first, and so does the end of a tile that never shaded.
+  if (work.clear) {
+    if (work.bin_count == 0) clear_tile<true, true, true>(work);
+    else if (!can_defer) clear_tile<false, true, true>(work);
+    else {
+      clear_tile<false, false, true>(work);
+      deferred_tile.clear_pending = true;
+    }
+  }
+  auto clear_colour_now = [&] {
+    clear_tile<false, true, false>(work);
+    deferred_tile.clear_pending = false;
+  };
   const DrawState* last_state = nullptr;
   DrawFn draw = nullptr;
   ShadeFn shade = nullptr;          // the current state's second pass, when it defers
@@ -712,10 +751,12 @@ void raster_tile(const TileWork& work, RasterCounters& counters) {
         const bool defer = can_defer && ds->filter() != TexFilter::None;
         shade = defer ? select_draw<ShadeKernel>(*ds) : nullptr;
         deferred = defer ? &deferred_tile : nullptr;
+        if (!defer && deferred_tile.clear_pending) clear_colour_now();
         last_state = ds;
       }
       draw(*t, *ds, work.target, work.rect, (ref & kBinFullTile) != 0, counters, deferred);
     }
   }
   if (deferred) shade(*last_state, work.target, work.rect, *deferred);
+  if (deferred_tile.clear_pending) clear_colour_now();
 }
