@@ -17,11 +17,7 @@ TileGrid::TileGrid(int w, int h, int tile) : tile_size(tile), width(w), height(h
   tiles_y = (h + tile - 1) >> shift;
 }
 
-TileRect TileGrid::rect(int tile) const {
-  const int tx = tile % tiles_x, ty = tile / tiles_x;
-  const int x0 = tx << shift, y0 = ty << shift;
-  return {x0, y0, std::min(x0 + tile_size, width), std::min(y0 + tile_size, height)};
-}
+TileRect TileGrid::rect(int tile) const { return rect(tile % tiles_x, tile / tiles_x); }
 
 void ChunkBins::reset(int tile_count, std::size_t expected_triangles) {
   used_ = 0;
@@ -54,16 +50,20 @@ void ChunkBins::bin_large(const ScreenTriangle& t, uint32_t ref, const TileGrid&
     if (!band.has_row(ty)) continue;
     for (int tx = tx0; tx <= tx1; ++tx) {
       const int tile = ty * g.tiles_x + tx;
-      const TileRect r = g.rect(tile);
+      const TileRect r = g.rect(tx, ty);
       // Corners of the tile clipped to the triangle's box for rejection, of the whole tile for "full".
       const int64_t rx0 = pixel_centre_fixed(std::max<int>(r.x0, t.bx0)), rx1 = pixel_centre_fixed(std::min<int>(r.x1, t.bx1) - 1);
       const int64_t ry0 = pixel_centre_fixed(std::max<int>(r.y0, t.by0)), ry1 = pixel_centre_fixed(std::min<int>(r.y1, t.by1) - 1);
       const int64_t fx0 = pixel_centre_fixed(r.x0), fx1 = pixel_centre_fixed(r.x1 - 1);
       const int64_t fy0 = pixel_centre_fixed(r.y0), fy1 = pixel_centre_fixed(r.y1 - 1);
-      bool reject = false, full = true;
+      bool reject = false;
+      // A tile that the triangle's pixel box does not contain has pixels it cannot cover, so only
+      // tiles inside the box are tested for "full" (most straddling triangles are small).
+      bool full = t.bx0 <= r.x0 && r.x1 <= t.bx1 && t.by0 <= r.y0 && r.y1 <= t.by1;
       for (int i = 0; i < 3 && !reject; ++i) {
         const int64_t bmax = std::max(e.eval(i, rx0, ry0), std::max(e.eval(i, rx1, ry0), std::max(e.eval(i, rx0, ry1), e.eval(i, rx1, ry1))));
         if (bmax < 0) reject = true;
+        if (!full) continue;
         const int64_t fmin = std::min(e.eval(i, fx0, fy0), std::min(e.eval(i, fx1, fy0), std::min(e.eval(i, fx0, fy1), e.eval(i, fx1, fy1))));
         if (fmin < 0) full = false;
       }

@@ -18,6 +18,11 @@ struct TileGrid {
   TileGrid(int w, int h, int tile);  // tile: a power of two in 16..128
   int count() const { return tiles_x * tiles_y; }
   TileRect rect(int tile) const;
+  // The tile in column tx and row ty (binning knows them: no division).
+  TileRect rect(int tx, int ty) const {
+    const int x0 = tx << shift, y0 = ty << shift;
+    return {x0, y0, x0 + tile_size < width ? x0 + tile_size : width, y0 + tile_size < height ? y0 + tile_size : height};
+  }
 };
 
 // The tile rows of band `index` of `count`: those rows[r] gives it (BandRows), or without a table
