@@ -226,7 +226,7 @@ static inline __attribute__((always_inline)) SmallEdges small_edge_functions(con
   // s makes the interior positive: a = -s * dy, b = s * dx.
   const int32_t s = (t.x[1] - t.x[0]) * (t.y[2] - t.y[0]) > (t.x[2] - t.x[0]) * (t.y[1] - t.y[0]) ? 1 : -1;
   const __m128i a = _mm_sign_epi32(dy, _mm_set1_epi32(-s)), b = _mm_sign_epi32(dx, _mm_set1_epi32(s));
-  // Top-left: dy != 0 ? a > 0 : b > 0; the other edges' centres on them are outside (bias 1).
+  // Top-left edges (dy != 0 ? a > 0 : b > 0) keep the centres on them; any other edge has bias 1.
   const __m128i zero = _mm_setzero_si128();
   const __m128i top_left = _mm_blendv_epi8(_mm_cmpgt_epi32(a, zero), _mm_cmpgt_epi32(b, zero), _mm_cmpeq_epi32(dy, zero));
   const __m128i ox = _mm_set1_epi32(t.bx0 * kSubpixelOne + kSubpixelHalf), oy = _mm_set1_epi32(t.by0 * kSubpixelOne + kSubpixelHalf);
