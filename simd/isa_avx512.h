@@ -86,8 +86,8 @@ static inline vi gather_i(const uint32_t* base, vi idx, vm active) {
   return out;
 }
 
-// Pixel blocks for small triangles: 4 x 4 (four 16-byte rows per register), at any pixel: a block
-// is placed on a triangle that fits in one (kernel.inl), so the rows need not be aligned.
+// Pixel blocks for small triangles: 4 x 4 (four 16-byte rows per register), at any pixel: blocks
+// start at the triangle's box (kernel.inl), so the rows need not be aligned.
 inline constexpr int kBlockW = 4, kBlockH = 4;
 static inline vi block_lane_dx() { return _mm512_setr_epi32(0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3); }
 static inline vi block_lane_dy() { return _mm512_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3); }
