@@ -14,6 +14,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -154,6 +155,11 @@ struct Renderer::Impl {
   // The most bin entries and arena bytes a band of a banded frame can need, whichever rows it is
   // dealt (see the end of render_banded); every band keeps room for that much.
   std::size_t banded_entries = 0, banded_arena = 0;
+  // Per share of a banded frame's cull pass: the number of the last banded frame whose cull of that
+  // share is done (frames are numbered from 1, so nothing needs clearing between frames).
+  std::unique_ptr<std::atomic<uint64_t>[]> share_culled;
+  std::size_t share_capacity = 0;
+  uint64_t banded_frames = 0;
 
   int thread_count() const { return config.threads > 0 ? config.threads : hardware_threads(); }
 
@@ -474,7 +480,13 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
   }
   band_rows.deal(grid.tiles_y, band_count);
   const uint16_t* row_table = band_rows.table();
-  std::atomic<std::size_t> next_share{0}, shares_done{0};
+  if (share_capacity < n) {
+    share_culled = std::make_unique<std::atomic<uint64_t>[]>(n);
+    for (std::size_t s = 0; s < n; ++s) share_culled[s].store(0);
+    share_capacity = n;
+  }
+  const uint64_t frame_number = ++banded_frames;
+  std::atomic<std::size_t> next_share{0};
   const Clock::time_point frame_start = Clock::now();
   pool.run([&] {
     pool.for_each(n, [&](std::size_t b, int slot) {
@@ -498,8 +510,11 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
       }
       band.vertex_end = ms_between(frame_start, Clock::now());
       // The cull pass, share by share, whoever is free taking the next (so no worker waits for one
-      // that has not started); then, once every share is done, setup and binning of what each share
-      // listed for this band, in share order, which is submission order.
+      // that has not started); then setup and binning of what each share listed for this band, in
+      // share order, which is submission order, each share's list as soon as its cull is done. (A
+      // worker takes shares only before it waits for any, and finishes each one it takes, so every
+      // share it waits for is finished. Waiting for them all first cost bunny-1080p on 2 threads
+      // a few percent: the worker ending its cull first idled until the other ended its own.)
       for (std::size_t s; (s = next_share.fetch_add(1)) < n;) {
         for (std::size_t i = 0; i < instances.size(); ++i) {
           std::vector<uint32_t>* lists = &bands[s].lists[i * n];
@@ -508,15 +523,19 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
           const std::size_t tris = instances[i].instance->model->mesh.triangle_count();
           cull_for_bands(params(i), tris * s / n, tris * (s + 1) / n, lists, band.stats);
         }
-        shares_done.fetch_add(1, std::memory_order_release);
+        share_culled[s].store(frame_number, std::memory_order_release);
       }
-      while (shares_done.load(std::memory_order_acquire) < n) std::this_thread::yield();
+      auto wait_for_share = [&](std::size_t s) {
+        while (share_culled[s].load(std::memory_order_acquire) != frame_number) std::this_thread::yield();
+      };
+      wait_for_share(0);
       const Clock::time_point rows_start = Clock::now();
+      PrimitiveOutput out{&band.bins, nullptr, &band.stats};
       for (std::size_t i = 0; i < instances.size(); ++i) {
         if (!instances[i].visible) continue;
         PrimitiveStageParams pp = params(i);
-        PrimitiveOutput out{&band.bins, nullptr, &band.stats};
         for (std::size_t s = 0; s < n; ++s) {
+          wait_for_share(s);
           const std::vector<uint32_t>& list = bands[s].lists[i * n + b];
           pp.listed = list.data();
           run_primitive_stage(pp, 0, list.size(), out);
