@@ -613,10 +613,15 @@ void shade_deferred(const DrawState& draw, const RasterTarget& rt, const TileRec
   }
 }
 
+// Which draws defer their shading where a tile can (raster_tile): the textured and the Phong-lit.
+template <ShadingMode Mode, TexFilter Tex>
+constexpr bool kDefers = Tex != TexFilter::None || Mode == ShadingMode::Phong;
+static inline bool defers(const DrawState& ds) { return ds.filter() != TexFilter::None || ds.mode == ShadingMode::Phong; }
+
 template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTarget& rt, const TileRect& rect,
                    bool full_tile, RasterCounters& counters, DeferredTile* d) {
-  if constexpr (Tex != TexFilter::None) {  // (only textured draws defer: raster_tile)
+  if constexpr (kDefers<Mode, Tex>) {
     if (d) {
       if (leaves_number(t, full_tile)) {
         if (d->count == kDeferredTriangles) shade_deferred<Mode, Tex, Perspective, PointLights>(ds, rt, rect, *d);
@@ -646,10 +651,10 @@ struct DrawKernel {
 
 using ShadeFn = void (*)(const DrawState&, const RasterTarget&, const TileRect&, DeferredTile&);
 
-// Only textured draws defer (raster_tile), so untextured ones have no second pass to compile.
+// Draws that never defer have no second pass to compile.
 template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 constexpr ShadeFn shade_fn() {
-  if constexpr (Tex == TexFilter::None) return nullptr;
+  if constexpr (!kDefers<Mode, Tex>) return nullptr;
   else return shade_deferred<Mode, Tex, Perspective, PointLights>;
 }
 
@@ -692,13 +697,17 @@ void clear_tile(const TileWork& w) {
 }  // namespace
 
 void raster_tile(const TileWork& work, RasterCounters& counters) {
-  // Deferred shading (see shade_deferred) for textured draws, where there is scratch for the tile.
-  // Their texel fetches miss the caches and dominate a fragment's cost, and shading whole vectors
-  // once per pixel pays for leaving what it needs; for untextured draws it does not (Stage/raster,
-  // avx512, interleaved runs: sphere, textured, 10.1 -> 8.7 ms deferred; bunny, Phong untextured,
-  // 2.6-2.7 ms either way). A change of draw state shades what is waiting first, and so does
-  // running out of triangle numbers, so later fragments still replace earlier ones in submission
-  // order.
+  // Deferred shading (see shade_deferred) for textured and Phong-lit draws (kDefers), where there
+  // is scratch for the tile. Texel fetches miss the caches and per-pixel lighting costs a square
+  // root and a division, and shading whole vectors once per pixel pays for leaving what they need:
+  // the small triangles of a mesh fill few lanes of the blocks they are drawn in (bunny-1080p, AVX2:
+  // 7 pixels shaded a triangle, 2.4 blocks of 8). Measured, interleaved, one thread: sphere,
+  // textured, Stage/raster avx512 10.1 -> 8.7 ms deferred; bunny, Phong untextured, Stage/raster
+  // sse41 3.60 -> 3.43, avx2 2.13 -> 1.96, avx512 1.48 -> 1.43 (8 rounds). Gouraud and flat draws
+  // cost little per pixel and do not defer: bunny-1080p Gouraud 3.76 -> 3.83 ms, flat 3.44 -> 3.50
+  // deferred (AVX2, `tilerast render --frames 150`, 3 rounds). A change of draw state shades what
+  // is waiting first, and so does running out of triangle numbers, so later fragments still replace
+  // earlier ones in submission order.
   const bool can_defer = work.scratch != nullptr && work.rect.x1 - work.rect.x0 <= kDeferredTile &&
                          work.rect.y1 - work.rect.y0 <= kDeferredTile;
   DeferredTile deferred_tile{};
@@ -748,7 +757,7 @@ void raster_tile(const TileWork& work, RasterCounters& counters) {
       if (ds != last_state) {
         if (deferred) shade(*last_state, work.target, work.rect, *deferred);
         draw = select_draw<DrawKernel>(*ds);
-        const bool defer = can_defer && ds->filter() != TexFilter::None;
+        const bool defer = can_defer && defers(*ds);
         shade = defer ? select_draw<ShadeKernel>(*ds) : nullptr;
         deferred = defer ? &deferred_tile : nullptr;
         if (!defer && deferred_tile.clear_pending) clear_colour_now();
