@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "pipeline/raster.h"
+#include "pipeline/setup_quad.h"
 #include "pipeline/vertex_stage.h"
 
 namespace tr {
@@ -20,6 +21,7 @@ Backend best_backend();
 std::vector<Backend> supported_backends();                     // scalar first
 RasterTileFn backend_raster_fn(Backend b);                    // requires backend_supported(b)
 VertexKernels backend_vertex_kernels(Backend b);               // the vertex loops that go with it
+SetupQuadFn backend_setup_quad(Backend b);                     // its four-lane setup, or null
 std::string cpu_isa_summary();                                 // e.g. "sse4.1 avx2 avx512f ..."
 
 }  // namespace tr

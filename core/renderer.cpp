@@ -137,6 +137,7 @@ struct Renderer::Impl {
   RendererConfig config;
   RasterTileFn raster = raster_tile_scalar;
   VertexKernels vertex_kernels;
+  SetupQuadFn setup_quad = nullptr;
   WorkerPool pool{1};
 
   std::vector<InstanceWork> instances;
@@ -298,6 +299,7 @@ void Renderer::Impl::prepare(const Scene& scene, const RenderSettings& settings,
     pp.setup.viewport = vp;
     pp.setup.cull = settings.cull;
     pp.setup.perspective = perspective;
+    pp.setup_quad = setup_quad;
     pp.setup.varying_count = L.count;
     pp.guard = guard;
     pp.draw_of_material = w.draw_of_material.data();
@@ -577,9 +579,10 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
   times.raster = last->raster_end - last->primitive_end;
   // What this frame would need of one band dealt every row: all its bin entries (each belongs to
   // the band of its tile), and every triangle set up (each is counted by one band, the pieces of a
-  // clipped one by band 0), plus one, as setup is handed room for a triangle before it knows
-  // whether it keeps it. Neither depends on the deal, so frames already seen never grow a band.
-  std::size_t entries = 0, triangles = 1;
+  // clipped one by band 0), plus four, as setup is handed room for a triangle (four, SetupQuad)
+  // before it knows whether it keeps them. Neither depends on the deal, so frames already seen
+  // never grow a band.
+  std::size_t entries = 0, triangles = kQuadLanes;
   uint32_t bytes = 0;
   for (std::size_t b = 0; b < n; ++b) {
     entries += bands[b].bins.entry_count();
@@ -614,6 +617,7 @@ void Renderer::set_backend(Backend b) {
   impl_->config.backend = b;
   impl_->raster = backend_raster_fn(b);
   impl_->vertex_kernels = backend_vertex_kernels(b);
+  impl_->setup_quad = backend_setup_quad(b);
 }
 
 void Renderer::set_threads(int threads) {

@@ -63,6 +63,12 @@ VertexKernels backend_vertex_kernels(Backend b) {
   return {};
 }
 
+SetupQuadFn backend_setup_quad(Backend b) {
+  // (As the vertex loops: the avx512 backend uses the AVX2 setup.)
+  if (b == Backend::Avx2 || b == Backend::Avx512) return avx2::setup_quad;
+  return nullptr;
+}
+
 std::string cpu_isa_summary() {
   __builtin_cpu_init();
   std::string s;

@@ -2,6 +2,7 @@
 // Entry points of the per-ISA kernels (simd/raster_<isa>.cpp, each compiling kernel.inl, and the
 // vertex loops of simd/vertex_avx2.cpp).
 #include "pipeline/raster.h"
+#include "pipeline/setup_quad.h"
 #include "pipeline/vertex_stage.h"
 
 namespace tr {
@@ -11,6 +12,8 @@ void raster_tile(const TileWork& work, RasterCounters& counters);
 // simd/vertex_avx2.cpp
 std::size_t vertex_positions(const Mesh& mesh, const VertexStageParams& p, std::size_t begin, std::size_t end, VertexBuffer& out);
 std::size_t vertex_normals(const Mesh& mesh, const VertexStageParams& p, std::size_t begin, std::size_t end, VertexBuffer& out);
+// simd/setup_avx2.cpp
+unsigned setup_quad(const SetupQuadSource& src, const SetupQuad& q, std::byte* out, uint32_t bytes);
 }  // namespace avx2
 namespace avx512 { void raster_tile(const TileWork& work, RasterCounters& counters); }
 }  // namespace tr

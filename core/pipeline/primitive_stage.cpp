@@ -88,11 +88,55 @@ struct Emitter {
     if (counted) ++out.stats->screen_triangles;
     return true;
   }
+
+  // Unclipped triangles waiting to be set up four at a time (p.setup_quad), in submission order:
+  // a triangle to be clipped flushes them first, and so does the end of the stage.
+  SetupQuad quad;
+  SetupQuadSource quad_source;
+  int quad_count = 0;
+  bool quad_counted[kQuadLanes] = {};
+
+  void queue(uint32_t i0, uint32_t i1, uint32_t i2, uint16_t draw) {
+    quad.vertex[0][quad_count] = i0;
+    quad.vertex[1][quad_count] = i1;
+    quad.vertex[2][quad_count] = i2;
+    quad.draw[quad_count] = draw;
+    quad_counted[quad_count] = counted;
+    if (++quad_count == kQuadLanes) flush();
+  }
+
+  // What emit does for each queued triangle after its setup (they have passed its facing test).
+  void flush() {
+    if (quad_count == 0) return;
+    for (int l = quad_count; l < kQuadLanes; ++l) {
+      for (int i = 0; i < 3; ++i) quad.vertex[i][l] = quad.vertex[i][0];
+      quad.draw[l] = quad.draw[0];
+    }
+    std::byte* at = reinterpret_cast<std::byte*>(out.bins->reserve(kQuadLanes * triangle_bytes));
+    const unsigned kept = p.setup_quad(quad_source, quad, at, triangle_bytes);
+    FrameStats& st = *out.stats;
+    for (int l = 0; l < quad_count; ++l) {
+      const bool drawn = (kept >> l & 1u) != 0;
+      if (drawn) {  // the next kept triangle (the setup wrote them one after another)
+        const ScreenTriangle& t = *reinterpret_cast<const ScreenTriangle*>(at);
+        const uint32_t ref = out.bins->commit(triangle_bytes);
+        out.bins->bin(t, ref, *p.grid, bin_stats, p.band);
+        at += triangle_bytes;
+        if (quad_counted[l]) ++st.screen_triangles;
+      }
+      if (quad_counted[l]) {
+        if (drawn) ++st.drawn;
+        else ++st.dropped_empty;
+      }
+    }
+    quad_count = 0;
+  }
 };
 
-}  // namespace
-
-void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, std::size_t tri_end, PrimitiveOutput& out) {
+// run_primitive_stage; Quads: unclipped triangles are set up four at a time. (A loop of its own for
+// each: sharing one, the per-triangle path ran 1-3% slower, its loop carrying the other's state.)
+template <bool Quads>
+void primitive_loop(const PrimitiveStageParams& p, std::size_t tri_begin, std::size_t tri_end, PrimitiveOutput& out) {
   const Mesh& mesh = *p.mesh;
   const VertexBuffer& vb = *p.vertices;
   FrameStats& st = *out.stats;
@@ -114,6 +158,7 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
   EarlyTests early{vb.outcode.data(), screen, sp.cull == CullMode::Back, sp.cull == CullMode::Front};
   const bool band_zero = p.band.index == 0;
   const uint32_t* listed = p.listed;
+  if constexpr (Quads) em.quad_source = {screen, vb.var.data(), nvar, p.setup.perspective, p.setup.viewport};
 
   for (std::size_t entry = tri_begin; entry < tri_end; ++entry) {
     const std::size_t tri = listed ? (listed[entry] & kListedIndex) : entry;
@@ -147,8 +192,12 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
 
     SetupResult result;
     if (fate == EarlyFate::Setup) {
-      const ProjectedVertex &s0 = screen[i0], &s1 = screen[i1], &s2 = screen[i2];
       if (listed) em.counted = (listed[entry] & kListedCounted) != 0;
+      if constexpr (Quads) {
+        em.queue(i0, i1, i2, sp.draw);
+        continue;
+      }
+      const ProjectedVertex &s0 = screen[i0], &s1 = screen[i1], &s2 = screen[i2];
       light_face();
       const SetupInput in{{s0, s1, s2}, {vb.varyings(i0), vb.varyings(i1), vb.varyings(i2)}, area2};
       const bool drawn = em.emit(in, sp, result);
@@ -169,6 +218,7 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
     // pieces whose snapped area disagrees with it are slivers and are dropped as degenerate.
     // (In a banded frame every band clips the triangle and bins its pieces to its own rows; band
     // 0 counts it.)
+    if constexpr (Quads) em.flush();
     em.counted = band_zero;
     auto count = [&](uint64_t& counter) { counter += band_zero ? 1 : 0; };
     count(st.clipped);
@@ -217,12 +267,25 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
     else if (any_empty) count(st.dropped_empty);
     else count(st.dropped_degenerate);
   }
+  if constexpr (Quads) em.flush();
   if (!listed) {  // (over a banded frame's lists cull_for_bands has counted these)
     st.triangles_submitted += tri_end - tri_begin;
     early.add_to(st);
   }
   st.bin_entries += em.bin_stats.entries;
   st.full_tile_entries += em.bin_stats.full_tiles;
+}
+
+}  // namespace
+
+void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, std::size_t tri_end, PrimitiveOutput& out) {
+  // Four at a time where a kernel is given and the stage has nothing to add per triangle (flat
+  // lighting's constant plane, wireframe edges), and the varyings' indices fit its 32-bit lanes.
+  const VertexBuffer& vb = *p.vertices;
+  const bool quads = p.setup_quad && !p.flat_lighting && !p.wireframe && vb.var_count == p.layout.count &&
+                     vb.var.size() < (std::size_t{1} << 31);
+  if (quads) primitive_loop<true>(p, tri_begin, tri_end, out);
+  else primitive_loop<false>(p, tri_begin, tri_end, out);
 }
 
 void cull_for_bands(const PrimitiveStageParams& p, std::size_t tri_begin, std::size_t tri_end,

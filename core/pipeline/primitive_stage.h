@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "pipeline/frame_stats.h"
+#include "pipeline/setup_quad.h"
 #include "pipeline/tile_bins.h"
 #include "pipeline/vertex_stage.h"
 #include "scene/mesh.h"
@@ -27,6 +28,9 @@ struct PrimitiveStageParams {
   const DrawState* flat_lighting = nullptr;    // set for flat shading: face lighting at setup
   bool point_lights = false;
   bool wireframe = false;                // emit edges of visible triangles instead of binning them
+  // When set, unclipped triangles are set up four at a time by it (setup_quad.h; the same
+  // triangles as setup_triangle), except under flat shading and in wireframe.
+  SetupQuadFn setup_quad = nullptr;
   const TileGrid* grid = nullptr;
   // A banded frame (renderer.cpp) first runs cull_for_bands over slices of the triangles, which
   // lists for every band the triangles that can reach its tile rows; then, per band, this stage

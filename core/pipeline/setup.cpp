@@ -12,17 +12,11 @@ namespace tr {
 
 namespace {
 
-// Boxes of up to this many pixel centres are tested for a covered one before the planes are solved.
-// A triangle this small often covers no centre at all (a sliver passing between them): 38% of the
-// sphere-1m and of the spot-console triangles with such a box (a seventh and a quarter of all their
-// triangles that reach setup). Caught here, such a triangle costs no planes, arena, bin entry or
-// raster work. Larger boxes rarely come out empty, and testing them costs more than it saves.
-constexpr int kProbedCentres = 4;
-
 // Whether the snapped triangle covers one of the (at most kProbedCentres) pixel centres of its box
 // of `w` columns, by the coverage definition itself, so exactly the triangles that would draw
-// nothing go.
-bool covers_a_centre(const ScreenTriangle& t, int w, int centres) {
+// nothing go (setup_probe_empty). (Inlined into setup_triangle: called there, it cost sphere-1m's
+// frame 2.5% on the scalar backend.)
+inline __attribute__((always_inline)) bool covers_a_centre(const ScreenTriangle& t, int w, int centres) {
   const EdgeFunctions e = make_edge_functions(t.x, t.y);
   for (int k = 0; k < centres; ++k)
     if (e.covers_pixel(t.bx0 + k % w, t.by0 + k / w)) return true;
@@ -76,6 +70,8 @@ class PlaneSolver {
 static_assert(sizeof(Plane) == 12, "planes are three packed floats");
 
 }  // namespace
+
+bool covers_no_centre(const ScreenTriangle& t, int box_width, int centres) { return !covers_a_centre(t, box_width, centres); }
 
 SetupResult setup_triangle(const SetupInput& in, const SetupParams& p, ScreenTriangle* out) {
   // Facing first: most rejected triangles leave here (the signed area does not depend on which
