@@ -21,6 +21,7 @@
 #include "pipeline/fixed_point.h"
 #include "pipeline/screen_triangle.h"
 #include "pipeline/setup.h"
+#include "pipeline/setup_quad.h"
 #include "pipeline/vertex_stage.h"
 
 namespace tr {
@@ -292,6 +293,122 @@ TEST(FrontEndSetup, SmallBoxEmptyExactlyWhenNoCentreIsCovered) {
   }
   EXPECT_GT(dropped, 20000);
   EXPECT_GT(kept_small, 20000);
+}
+
+// The avx2 and avx512 backends set up four triangles at a time (setup_quad.h); the scalar backend's
+// setup_triangle is the definition. For every lane: kept exactly when setup_triangle keeps the
+// triangle, and then the same bytes (header and planes). Tiny triangles (the probe in 32 bits),
+// tiny boxes with a vertex far away (the probe on the header, in 64 bits), large ones, boxes
+// clamped at every edge of the frame, both projections and every varying count.
+TEST(FrontEndSetup, FourAtATimeMatchesSetupTriangleByteForByte) {
+  const SetupQuadFn quad_fn = backend_setup_quad(Backend::Avx2);
+  if (!backend_supported(Backend::Avx2) || quad_fn == nullptr) GTEST_SKIP() << "this CPU has no AVX2";
+  std::mt19937 rng(4242);
+  constexpr int kW = 200, kH = 120, kVertices = 3001;
+  std::uniform_int_distribution<int32_t> anchor(-4 * kSubpixelOne, (kW + 4) * kSubpixelOne), near(-3 * kSubpixelOne, 3 * kSubpixelOne),
+      mid(-40 * kSubpixelOne, 40 * kSubpixelOne), far(-20000 * kSubpixelOne, 20000 * kSubpixelOne);
+  std::uniform_real_distribution<float> val(-4.0f, 4.0f), w(0.01f, 10.0f);
+  int checked = 0, dropped_box = 0, dropped_near = 0, dropped_far = 0;
+  for (int round = 0; round < 24; ++round) {
+    const int var_count = round % (kMaxAttributePlanes + 1);  // 0 to 11
+    const bool perspective = round % 3 != 2;
+    // Clusters of three vertices: tiny, a few pixels, one of three far away, and tiny at a corner
+    // of the frame with one far away beyond it (a clamped box of a few centres).
+    std::vector<ProjectedVertex> screen(kVertices);
+    std::uniform_int_distribution<int32_t> beyond(100 * kSubpixelOne, 20000 * kSubpixelOne);
+    for (int v = 0; v < kVertices; v += 3) {
+      const int kind = (v / 3) % 5;
+      const int corner = static_cast<int>(rng() % 4);
+      const int32_t cx = corner % 2 ? kW * kSubpixelOne : 0, cy = corner / 2 ? kH * kSubpixelOne : 0;
+      const int32_t sx = corner % 2 ? 1 : -1, sy = corner / 2 ? 1 : -1;  // away from the frame
+      const int32_t ox = kind == 4 ? cx : anchor(rng), oy = kind == 4 ? cy : anchor(rng) * kH / kW;
+      for (int i = 0; i < 3 && v + i < kVertices; ++i) {
+        ProjectedVertex& pv = screen[static_cast<std::size_t>(v + i)];
+        const bool reach = (kind == 3 || kind == 4) && i == 2;
+        pv.x = reach ? (kind == 4 ? cx + sx * beyond(rng) : far(rng)) : ox + (kind == 2 ? mid(rng) : near(rng));
+        pv.y = reach ? (kind == 4 ? cy + sy * beyond(rng) : far(rng)) : oy + (kind == 2 ? mid(rng) : near(rng));
+        if (kind == 0 && v % 2 == 0) {  // on the half-pixel grid: edges through pixel centres (the fill rule)
+          pv.x &= ~(kSubpixelHalf - 1);
+          pv.y &= ~(kSubpixelHalf - 1);
+        }
+        pv.inv_w = w(rng);
+        pv.depth = kind == 1 ? val(rng) : pv.inv_w;
+      }
+    }
+    std::vector<float> varyings(static_cast<std::size_t>(kVertices) * static_cast<std::size_t>(var_count));
+    for (float& a : varyings) a = val(rng);
+    const SetupQuadSource src{screen.data(), varyings.data(), var_count, perspective, Viewport{kW, kH}};
+    SetupParams p;
+    p.viewport = {kW, kH};
+    p.cull = CullMode::None;
+    p.perspective = perspective;
+    p.varying_count = var_count;
+    const uint32_t bytes = screen_triangle_bytes(var_count);
+    const std::size_t compared = sizeof(ScreenTriangle) + 12u * static_cast<std::size_t>(var_count);  // (not the padding)
+    alignas(16) std::byte quad_out[4 * (sizeof(ScreenTriangle) + 12 * kMaxAttributePlanes + 16)];
+    alignas(16) std::byte one[sizeof(ScreenTriangle) + 12 * kMaxAttributePlanes + 16];
+    for (int n = 0; n < 2000; ++n) {
+      SetupQuad q;
+      SetupResult want[kQuadLanes];
+      for (int l = 0; l < kQuadLanes; ++l) {
+        // A cluster's three vertices in some order (any winding), or any three.
+        uint32_t idx[3];
+        const uint32_t c = static_cast<uint32_t>(rng() % (kVertices / 3)) * 3;
+        for (int i = 0; i < 3; ++i) idx[i] = rng() % 8 == 0 ? static_cast<uint32_t>(rng() % kVertices) : c + static_cast<uint32_t>(i);
+        if (rng() % 2) std::swap(idx[1], idx[2]);
+        SetupInput in{};
+        for (int i = 0; i < 3; ++i) {
+          q.vertex[i][l] = idx[i];
+          in.v[i] = screen[idx[i]];
+          in.var[i] = varyings.data() + static_cast<std::size_t>(idx[i]) * static_cast<std::size_t>(var_count);
+        }
+        q.draw[l] = static_cast<uint32_t>(100 + l);
+        p.draw = static_cast<uint16_t>(100 + l);
+        want[l] = setup_triangle(in, p, reinterpret_cast<ScreenTriangle*>(one));
+        if (want[l] == SetupResult::Degenerate) {  // (the primitive stage never queues those)
+          --l;
+          continue;
+        }
+      }
+      const unsigned kept = quad_fn(src, q, quad_out, bytes);
+      // Again, one lane at a time, for the bytes each kept lane must have.
+      const std::byte* at = quad_out;
+      for (int l = 0; l < kQuadLanes; ++l) {
+        SetupInput in{};
+        for (int i = 0; i < 3; ++i) {
+          in.v[i] = screen[q.vertex[i][l]];
+          in.var[i] = varyings.data() + static_cast<std::size_t>(q.vertex[i][l]) * static_cast<std::size_t>(var_count);
+        }
+        p.draw = static_cast<uint16_t>(100 + l);
+        ASSERT_EQ(setup_triangle(in, p, reinterpret_cast<ScreenTriangle*>(one)), want[l]);
+        ASSERT_EQ((kept >> l & 1u) != 0, want[l] == SetupResult::Ok)
+            << "round " << round << ", quad " << n << ", lane " << l << ": kept " << kept;
+        if (want[l] != SetupResult::Ok) {
+          // Which way it went: an empty box, or the probe with the vertices near (32 bits) or far.
+          int32_t xs[3], ys[3];
+          for (int i = 0; i < 3; ++i) xs[i] = in.v[i].x, ys[i] = in.v[i].y;
+          const bool box = std::max(first_centre_at_or_after(*std::min_element(xs, xs + 3)), 0) <
+                               std::min(first_centre_at_or_after(*std::max_element(xs, xs + 3)), kW) &&
+                           std::max(first_centre_at_or_after(*std::min_element(ys, ys + 3)), 0) <
+                               std::min(first_centre_at_or_after(*std::max_element(ys, ys + 3)), kH);
+          const bool near_probe = *std::max_element(xs, xs + 3) - *std::min_element(xs, xs + 3) <= (1 << 14) &&
+                                  *std::max_element(ys, ys + 3) - *std::min_element(ys, ys + 3) <= (1 << 14);
+          ++(box ? (near_probe ? dropped_near : dropped_far) : dropped_box);
+          continue;
+        }
+        ASSERT_EQ(std::memcmp(at, one, compared), 0) << "round " << round << ", quad " << n << ", lane " << l << ", "
+                                                     << var_count << " varyings";
+        at += bytes;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 100000);
+  EXPECT_GT(dropped_box, 2000);
+  EXPECT_GT(dropped_near, 2000);
+  EXPECT_GT(dropped_far, 200);
+  std::printf("four at a time: %d kept, %d dropped (%d empty boxes, %d probed near, %d probed far)\n", checked,
+              dropped_box + dropped_near + dropped_far, dropped_box, dropped_near, dropped_far);
 }
 
 }  // namespace
