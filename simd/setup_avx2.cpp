@@ -93,11 +93,6 @@ inline void store_plane(__m128 c, __m128 dx, __m128 dy, float* out) {
   _MM_EXTRACT_FLOAT(out[2], dy, L);
 }
 
-// The planes of lane L (plane 0 at out, each three floats).
-template <int L>
-inline void store_planes(const __m128 (*planes)[3], int count, float* out) {
-  for (int j = 0; j < count; ++j) store_plane<L>(planes[j][0], planes[j][1], planes[j][2], out + 3 * j);
-}
 
 }  // namespace
 
@@ -164,17 +159,59 @@ unsigned setup_quad(const SetupQuadSource& src, const SetupQuad& q, std::byte* o
   const __m256d sign = _mm256_set1_pd(-0.0);
   const __m256d kx1 = _mm256_mul_pd(e2y, inv_det), kx2 = _mm256_mul_pd(_mm256_xor_pd(e1y, sign), inv_det);
   const __m256d ky1 = _mm256_mul_pd(_mm256_xor_pd(e2x, sign), inv_det), ky2 = _mm256_mul_pd(e1x, inv_det);
-  __m128 planes[kMaxAttributePlanes + 1][3];  // [plane][c, dx, dy], plane 0 depth, then varying k at 1 + k
-  auto solve = [&](__m256d a0, __m256d a1, __m256d a2, __m128* plane) {
+  auto solve = [&](__m256d a0, __m256d a1, __m256d a2, __m128& c_out, __m128& dx_out, __m128& dy_out) {
     const __m256d da1 = _mm256_sub_pd(a1, a0), da2 = _mm256_sub_pd(a2, a0);
     const __m256d dx = _mm256_add_pd(_mm256_mul_pd(da1, kx1), _mm256_mul_pd(da2, kx2));
     const __m256d dy = _mm256_add_pd(_mm256_mul_pd(da1, ky1), _mm256_mul_pd(da2, ky2));
     const __m256d c = _mm256_sub_pd(_mm256_sub_pd(a0, _mm256_mul_pd(dx, px0)), _mm256_mul_pd(dy, py0));
-    plane[0] = _mm256_cvtpd_ps(c);
-    plane[1] = _mm256_cvtpd_ps(dx);
-    plane[2] = _mm256_cvtpd_ps(dy);
+    c_out = _mm256_cvtpd_ps(c);
+    dx_out = _mm256_cvtpd_ps(dx);
+    dy_out = _mm256_cvtpd_ps(dy);
   };
-  solve(_mm256_cvtps_pd(r[0][2]), _mm256_cvtps_pd(r[1][2]), _mm256_cvtps_pd(r[2][2]), planes[0]);
+  __m128 depth_c, depth_dx, depth_dy;
+  solve(_mm256_cvtps_pd(r[0][2]), _mm256_cvtps_pd(r[1][2]), _mm256_cvtps_pd(r[2][2]), depth_c, depth_dx, depth_dy);
+
+  // The headers as three rows of four 32-bit values per lane: x0 x1 x2 y0 | y1 y2 (bx0, by0)
+  // (bx1, by1) | (draw, plane count, flags) and the depth plane.
+  const __m128i low16 = _mm_set1_epi32(0xffff);
+  __m128 h0 = as_f(x0), h1 = as_f(x1), h2 = as_f(x2), h3 = as_f(y0);
+  _MM_TRANSPOSE4_PS(h0, h1, h2, h3);
+  __m128 g0 = as_f(y1), g1 = as_f(y2), g2 = as_f(_mm_or_si128(_mm_and_si128(bx0, low16), _mm_slli_epi32(by0, 16)));
+  __m128 g3 = as_f(_mm_or_si128(_mm_and_si128(bx1, low16), _mm_slli_epi32(by1, 16)));
+  _MM_TRANSPOSE4_PS(g0, g1, g2, g3);
+  const __m128i meta = _mm_or_si128(_mm_load_si128(reinterpret_cast<const __m128i*>(q.draw)), _mm_set1_epi32(src.var_count << 16));
+  __m128 d0 = as_f(meta), d1 = depth_c, d2 = depth_dx, d3 = depth_dy;
+  _MM_TRANSPOSE4_PS(d0, d1, d2, d3);
+  const __m128 rows[3][kQuadLanes] = {{h0, h1, h2, h3}, {g0, g1, g2, g3}, {d0, d1, d2, d3}};
+  alignas(16) int32_t box_w[kQuadLanes], box_centres[kQuadLanes];
+  _mm_store_si128(reinterpret_cast<__m128i*>(box_w), w);
+  _mm_store_si128(reinterpret_cast<__m128i*>(box_centres), centres);
+
+  // Each kept lane in turn at the next slot: its header, and the probe of a small box on the
+  // header written; its planes go to planes_at[l] (a scratch row for the lanes dropped, so that the
+  // planes below are stored without a test per lane).
+  unsigned kept = 0;
+  std::byte* slot = out;
+  alignas(16) float scratch[3 * kMaxAttributePlanes + 4];
+  float* planes_at[kQuadLanes] = {scratch, scratch, scratch, scratch};
+  auto lane = [&](auto lane_index) {
+    constexpr int l = decltype(lane_index)::value;
+    if (!(nonempty >> l & 1u) || (probe_empty >> l & 1u)) return;
+    float* t = reinterpret_cast<float*>(slot);
+    _mm_storeu_ps(t, rows[0][l]);
+    _mm_storeu_ps(t + 4, rows[1][l]);
+    _mm_storeu_ps(t + 8, rows[2][l]);
+    if ((probe_late >> l & 1u) && covers_no_centre(*reinterpret_cast<const ScreenTriangle*>(slot), box_w[l], box_centres[l])) return;
+    planes_at[l] = t + 12;
+    kept |= 1u << l;
+    slot += bytes;
+  };
+  lane(std::integral_constant<int, 0>{});
+  lane(std::integral_constant<int, 1>{});
+  lane(std::integral_constant<int, 2>{});
+  lane(std::integral_constant<int, 3>{});
+  if (kept == 0) return 0;
+
   // Under perspective the planes carry a / w; w is 1 (exactly the value) otherwise.
   const __m256d one = _mm256_set1_pd(1.0);
   const __m256d wv[3] = {src.perspective ? _mm256_cvtps_pd(r[0][3]) : one, src.perspective ? _mm256_cvtps_pd(r[1][3]) : one,
@@ -207,46 +244,16 @@ unsigned setup_quad(const SetupQuadSource& src, const SetupQuad& q, std::byte* o
       a[i][2] = _mm256_mul_pd(_mm256_cvtps_pd(v2), wv[i]);
       a[i][3] = _mm256_mul_pd(_mm256_cvtps_pd(v3), wv[i]);
     }
-    for (int j = 0; j < n; ++j) solve(a[0][j], a[1][j], a[2][j], planes[1 + k + j]);
+    for (int j = 0; j < n; ++j) {
+      __m128 c, dx, dy;
+      solve(a[0][j], a[1][j], a[2][j], c, dx, dy);
+      const int at_plane = 3 * (k + j);
+      store_plane<0>(c, dx, dy, planes_at[0] + at_plane);
+      store_plane<1>(c, dx, dy, planes_at[1] + at_plane);
+      store_plane<2>(c, dx, dy, planes_at[2] + at_plane);
+      store_plane<3>(c, dx, dy, planes_at[3] + at_plane);
+    }
   }
-
-  // The headers as three rows of four 32-bit values per lane: x0 x1 x2 y0 | y1 y2 (bx0, by0)
-  // (bx1, by1) | (draw, plane count, flags) and the depth plane.
-  const __m128i low16 = _mm_set1_epi32(0xffff);
-  __m128 h0 = as_f(x0), h1 = as_f(x1), h2 = as_f(x2), h3 = as_f(y0);
-  _MM_TRANSPOSE4_PS(h0, h1, h2, h3);
-  __m128 g0 = as_f(y1), g1 = as_f(y2), g2 = as_f(_mm_or_si128(_mm_and_si128(bx0, low16), _mm_slli_epi32(by0, 16)));
-  __m128 g3 = as_f(_mm_or_si128(_mm_and_si128(bx1, low16), _mm_slli_epi32(by1, 16)));
-  _MM_TRANSPOSE4_PS(g0, g1, g2, g3);
-  const __m128i meta = _mm_or_si128(_mm_load_si128(reinterpret_cast<const __m128i*>(q.draw)), _mm_set1_epi32(src.var_count << 16));
-  __m128 d0 = as_f(meta), d1 = planes[0][0], d2 = planes[0][1], d3 = planes[0][2];
-  _MM_TRANSPOSE4_PS(d0, d1, d2, d3);
-  const __m128 rows[3][kQuadLanes] = {{h0, h1, h2, h3}, {g0, g1, g2, g3}, {d0, d1, d2, d3}};
-  alignas(16) int32_t box_w[kQuadLanes], box_centres[kQuadLanes];
-  _mm_store_si128(reinterpret_cast<__m128i*>(box_w), w);
-  _mm_store_si128(reinterpret_cast<__m128i*>(box_centres), centres);
-
-  // Each kept lane in turn at the next slot: its header, the probe of a small box (on the header
-  // written), then its planes.
-  unsigned kept = 0;
-  std::byte* slot = out;
-  auto lane = [&](auto lane_index) {
-    constexpr int l = decltype(lane_index)::value;
-    if (!(nonempty >> l & 1u)) return;
-    float* t = reinterpret_cast<float*>(slot);
-    _mm_storeu_ps(t, rows[0][l]);
-    _mm_storeu_ps(t + 4, rows[1][l]);
-    _mm_storeu_ps(t + 8, rows[2][l]);
-    if (probe_empty >> l & 1u) return;
-    if ((probe_late >> l & 1u) && covers_no_centre(*reinterpret_cast<const ScreenTriangle*>(slot), box_w[l], box_centres[l])) return;
-    store_planes<l>(planes + 1, src.var_count, t + 12);
-    kept |= 1u << l;
-    slot += bytes;
-  };
-  lane(std::integral_constant<int, 0>{});
-  lane(std::integral_constant<int, 1>{});
-  lane(std::integral_constant<int, 2>{});
-  lane(std::integral_constant<int, 3>{});
   return kept;
 }
 
