@@ -29,12 +29,13 @@ inline __m128i first_centre(__m128i v) {
 
 inline __m128 blend(__m128 a, __m128 b, __m128i take_b) { return _mm_blendv_ps(a, b, _mm_castsi128_ps(take_b)); }
 
-// setup_probe_empty for the lanes `probed` (boxes of at most kProbedCentres centres) whose vertices
-// lie within 2^14 fixed-point units (64 pixels) of each other in x and in y: make_edge_functions'
-// integers relative to the vertices, in 32 bits (within that extent every product is below 2^28.1
-// and every sum below 2^29.1, as kernel.inl's small_edge_functions), for the centres
-// (bx0 + k % w, by0 + k / w), k < centres. Sets the lanes that cover none in `empty`; the others of
-// `probed` that are not that small stay in `late` (probed on their header, in 64 bits).
+// setup_triangle's probe (kProbedCentres) for the lanes `probed` (boxes of that many centres or
+// fewer) whose vertices lie within 2^14 fixed-point units (64 pixels) of each other in x and in y:
+// make_edge_functions' integers relative to the vertices, in 32 bits (within that extent every
+// product is below 2^28.1 and every sum below 2^29.1, as kernel.inl's small_edge_functions), for
+// the centres (bx0 + k % w, by0 + k / w), k < centres. Sets the lanes that cover none in `empty`;
+// the others of `probed` that are not that small stay in `late` (probed on their header, in 64
+// bits, by covers_no_centre).
 void probe_small(__m128i x0, __m128i x1, __m128i x2, __m128i y0, __m128i y1, __m128i y2, __m128i bx0, __m128i by0,
                  __m128i w, __m128i centres, unsigned probed, unsigned& empty, unsigned& late) {
   const __m128i limit = _mm_set1_epi32(1 << 14);

@@ -14,7 +14,7 @@ namespace {
 
 // Whether the snapped triangle covers one of the (at most kProbedCentres) pixel centres of its box
 // of `w` columns, by the coverage definition itself, so exactly the triangles that would draw
-// nothing go (setup_probe_empty). (Inlined into setup_triangle: called there, it cost sphere-1m's
+// nothing go (kProbedCentres). (Inlined into setup_triangle: called there, it cost sphere-1m's
 // frame 2.5% on the scalar backend.)
 inline __attribute__((always_inline)) bool covers_a_centre(const ScreenTriangle& t, int w, int centres) {
   const EdgeFunctions e = make_edge_functions(t.x, t.y);

@@ -70,18 +70,15 @@ struct SetupParams {
   uint16_t draw = 0;
 };
 
-// Whether setup drops triangle t, whose header (vertices and box) is written, as covering no pixel
-// centre: its box has at most kProbedCentres centres and none is covered. A triangle that small
-// often covers none (a sliver passing between them): 38% of the sphere-1m and of the spot-console
-// triangles with such a box (a seventh and a quarter of all their triangles that reach setup).
-// Caught here, such a triangle costs no planes, arena, bin entry or raster work; larger boxes
-// rarely come out empty, and testing them costs more than it saves.
+// Setup drops a triangle whose box has at most kProbedCentres pixel centres when it covers none of
+// them. A triangle that small often covers none (a sliver passing between them): 38% of the
+// sphere-1m and of the spot-console triangles with such a box (a seventh and a quarter of all their
+// triangles that reach setup). Caught in setup, such a triangle costs no planes, arena, bin entry
+// or raster work; larger boxes rarely come out empty, and testing them costs more than it saves.
 inline constexpr int kProbedCentres = 4;
-bool covers_no_centre(const ScreenTriangle& t, int box_width, int centres);  // the centres of its box
-inline bool setup_probe_empty(const ScreenTriangle& t) {
-  const int w = t.bx1 - t.bx0, centres = w * (t.by1 - t.by0);
-  return centres <= kProbedCentres && covers_no_centre(t, w, centres);
-}
+// Whether triangle t (its header: vertices and box written) covers none of the `centres` pixel
+// centres of its box of `box_width` columns, by the coverage definition (make_edge_functions).
+bool covers_no_centre(const ScreenTriangle& t, int box_width, int centres);
 
 // Builds the triangle at `out` (room for screen_triangle_bytes(varying_count + 1)). Rotates the
 // vertices so that v0 is the minimum (y, x), which makes coverage and every attribute plane
