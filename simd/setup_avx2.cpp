@@ -94,6 +94,16 @@ inline void store_plane(__m128 c, __m128 dx, __m128 dy, float* out) {
   _MM_EXTRACT_FLOAT(out[2], dy, L);
 }
 
+// The four floats at each lane's address (those `mask` selects; the others read as 0 and are not
+// touched, so a lane may end its buffer), as four vectors of one value per lane.
+inline void load_lanes(const float* l0, const float* l1, const float* l2, const float* l3, __m128i mask, __m128 out[4]) {
+  __m128 r0 = _mm_maskload_ps(l0, mask), r1 = _mm_maskload_ps(l1, mask), r2 = _mm_maskload_ps(l2, mask), r3 = _mm_maskload_ps(l3, mask);
+  _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+  out[0] = r0;
+  out[1] = r1;
+  out[2] = r2;
+  out[3] = r3;
+}
 
 }  // namespace
 
@@ -105,17 +115,9 @@ unsigned setup_quad(const SetupQuadSource& src, const SetupQuad& q, std::byte* o
                     offsetof(ScreenTriangle, plane_count) == 34 && offsetof(ScreenTriangle, depth) == 36,
                 "the header is written as three rows of four 32-bit values");
   __m128 f[3][4];  // [vertex][x, y, depth, inv_w]
-  for (int i = 0; i < 3; ++i) {
-    __m128 r0 = _mm_loadu_ps(reinterpret_cast<const float*>(src.screen + q.vertex[i][0]));
-    __m128 r1 = _mm_loadu_ps(reinterpret_cast<const float*>(src.screen + q.vertex[i][1]));
-    __m128 r2 = _mm_loadu_ps(reinterpret_cast<const float*>(src.screen + q.vertex[i][2]));
-    __m128 r3 = _mm_loadu_ps(reinterpret_cast<const float*>(src.screen + q.vertex[i][3]));
-    _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
-    f[i][0] = r0;
-    f[i][1] = r1;
-    f[i][2] = r2;
-    f[i][3] = r3;
-  }
+  const __m128i all = _mm_set1_epi32(-1);
+  auto screen = [&](int i, int l) { return reinterpret_cast<const float*>(src.screen + q.vertex[i][l]); };
+  for (int i = 0; i < 3; ++i) load_lanes(screen(i, 0), screen(i, 1), screen(i, 2), screen(i, 3), all, f[i]);
   auto as_i = [](__m128 v) { return _mm_castps_si128(v); };
   auto as_f = [](__m128i v) { return _mm_castsi128_ps(v); };
   // Canonical rotation: m1 where vertex 1 comes before vertex 0, m2 where vertex 2 comes before the
@@ -235,15 +237,11 @@ unsigned setup_quad(const SetupQuadSource& src, const SetupQuad& q, std::byte* o
     const int n = src.var_count - k < 4 ? src.var_count - k : 4;
     const __m128i mask = _mm_cmpgt_epi32(_mm_set1_epi32(n), _mm_setr_epi32(0, 1, 2, 3));
     __m256d a[3][4];  // [vertex][varying k + j], each times its w
+    const float* base = src.varyings + k;
     for (int i = 0; i < 3; ++i) {
-      const float* base = src.varyings + k;
-      __m128 v0 = _mm_maskload_ps(base + at[i][0], mask), v1 = _mm_maskload_ps(base + at[i][1], mask);
-      __m128 v2 = _mm_maskload_ps(base + at[i][2], mask), v3 = _mm_maskload_ps(base + at[i][3], mask);
-      _MM_TRANSPOSE4_PS(v0, v1, v2, v3);
-      a[i][0] = _mm256_mul_pd(_mm256_cvtps_pd(v0), wv[i]);
-      a[i][1] = _mm256_mul_pd(_mm256_cvtps_pd(v1), wv[i]);
-      a[i][2] = _mm256_mul_pd(_mm256_cvtps_pd(v2), wv[i]);
-      a[i][3] = _mm256_mul_pd(_mm256_cvtps_pd(v3), wv[i]);
+      __m128 v[4];
+      load_lanes(base + at[i][0], base + at[i][1], base + at[i][2], base + at[i][3], mask, v);
+      for (int j = 0; j < 4; ++j) a[i][j] = _mm256_mul_pd(_mm256_cvtps_pd(v[j]), wv[i]);
     }
     for (int j = 0; j < n; ++j) {
       __m128 c, dx, dy;
