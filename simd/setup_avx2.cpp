@@ -36,11 +36,10 @@ inline __m128 blend(__m128 a, __m128 b, __m128i take_b) { return _mm_blendv_ps(a
 // the centres (bx0 + k % w, by0 + k / w), k < centres. Sets the lanes that cover none in `empty`;
 // the others of `probed` that are not that small stay in `late` (probed on their header, in 64
 // bits, by covers_no_centre).
-void probe_small(__m128i x0, __m128i x1, __m128i x2, __m128i y0, __m128i y1, __m128i y2, __m128i bx0, __m128i by0,
-                 __m128i w, __m128i centres, unsigned probed, unsigned& empty, unsigned& late) {
+// (ext_x, ext_y: the vertices' extents, max - min, which the box was made from.)
+void probe_small(__m128i x0, __m128i x1, __m128i x2, __m128i y0, __m128i y1, __m128i y2, __m128i ext_x, __m128i ext_y,
+                 __m128i bx0, __m128i by0, __m128i w, __m128i centres, unsigned probed, unsigned& empty, unsigned& late) {
   const __m128i limit = _mm_set1_epi32(1 << 14);
-  const __m128i ext_x = _mm_sub_epi32(_mm_max_epi32(_mm_max_epi32(x0, x1), x2), _mm_min_epi32(_mm_min_epi32(x0, x1), x2));
-  const __m128i ext_y = _mm_sub_epi32(_mm_max_epi32(_mm_max_epi32(y0, y1), y2), _mm_min_epi32(_mm_min_epi32(y0, y1), y2));
   const unsigned small =
       probed & static_cast<unsigned>(_mm_movemask_ps(_mm_castsi128_ps(_mm_andnot_si128(_mm_or_si128(_mm_cmpgt_epi32(ext_x, limit),
                                                                                                      _mm_cmpgt_epi32(ext_y, limit)),
@@ -136,17 +135,22 @@ unsigned setup_quad(const SetupQuadSource& src, const SetupQuad& q, std::byte* o
 
   // The pixel box, clamped to the frame; lanes without a pixel centre in it are dropped.
   const __m128i zero = _mm_setzero_si128();
-  const __m128i bx0 = _mm_max_epi32(first_centre(_mm_min_epi32(_mm_min_epi32(x0, x1), x2)), zero);
-  const __m128i bx1 = _mm_min_epi32(first_centre(_mm_max_epi32(_mm_max_epi32(x0, x1), x2)), _mm_set1_epi32(src.viewport.width));
+  const __m128i min_x = _mm_min_epi32(_mm_min_epi32(x0, x1), x2), max_x = _mm_max_epi32(_mm_max_epi32(x0, x1), x2);
+  const __m128i max_y = _mm_max_epi32(y1, y2);  // (y0 is the least: the rotation)
+  const __m128i bx0 = _mm_max_epi32(first_centre(min_x), zero);
+  const __m128i bx1 = _mm_min_epi32(first_centre(max_x), _mm_set1_epi32(src.viewport.width));
   const __m128i by0 = _mm_max_epi32(first_centre(y0), zero);
-  const __m128i by1 = _mm_min_epi32(first_centre(_mm_max_epi32(y1, y2)), _mm_set1_epi32(src.viewport.height));
+  const __m128i by1 = _mm_min_epi32(first_centre(max_y), _mm_set1_epi32(src.viewport.height));
   const __m128i w = _mm_sub_epi32(bx1, bx0), h = _mm_sub_epi32(by1, by0);
   const unsigned nonempty = static_cast<unsigned>(_mm_movemask_ps(as_f(_mm_and_si128(_mm_cmpgt_epi32(w, zero), _mm_cmpgt_epi32(h, zero)))));
   if (nonempty == 0) return 0;
   const __m128i centres = _mm_mullo_epi32(w, h);
   const unsigned probed = nonempty & static_cast<unsigned>(_mm_movemask_ps(as_f(_mm_cmpgt_epi32(_mm_set1_epi32(kProbedCentres + 1), centres))));
   unsigned probe_empty = 0, probe_late = probed;  // dropped here; to be probed on the header written
-  if (probed) probe_small(x0, x1, x2, y0, y1, y2, bx0, by0, w, centres, probed, probe_empty, probe_late);
+  if (probed) {
+    probe_small(x0, x1, x2, y0, y1, y2, _mm_sub_epi32(max_x, min_x), _mm_sub_epi32(max_y, y0), bx0, by0, w, centres, probed,
+                probe_empty, probe_late);
+  }
 
   // The plane solve in double, as setup_triangle. (x / 256 and x * (1 / 256) are both exact here,
   // the same double.)
