@@ -651,10 +651,8 @@ static inline const ScreenTriangle* bin_triangle(const BinRange& bin, uint32_t i
 // returns the first entry it did not draw. (A run per call: the call, its prologue and the tile's
 // invariants are paid once per run of a state instead of once per triangle.)
 template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
-uint32_t draw_run(const BinRange& bin, uint32_t i, const DrawState* ds, const DrawState* draws, const RasterTarget& target,
-                  const TileRect& tile, RasterCounters& counters, DeferredTile* d) {
-  const RasterTarget rt = target;
-  const TileRect rect = tile;
+uint32_t draw_run(const BinRange& bin, uint32_t i, const DrawState* ds, const DrawState* draws, const RasterTarget& rt,
+                  const TileRect& rect, RasterCounters& counters, DeferredTile* d) {
   for (; i < bin.count; ++i) {
     // A tile's triangles are wherever setup put them in the chunk's arena; when the triangles of
     // a tile are far apart in submission order each one is a cache miss, so fetch ahead: both
