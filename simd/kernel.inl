@@ -619,9 +619,8 @@ constexpr bool kDefers = Tex != TexFilter::None || Mode == ShadingMode::Phong;
 static inline bool defers(const DrawState& ds) { return ds.filter() != TexFilter::None || ds.mode == ShadingMode::Phong; }
 
 template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
-static inline __attribute__((always_inline)) void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTarget& rt,
-                                                                const TileRect& rect, bool full_tile, RasterCounters& counters,
-                                                                DeferredTile* d) {
+void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTarget& rt, const TileRect& rect,
+                   bool full_tile, RasterCounters& counters, DeferredTile* d) {
   if constexpr (kDefers<Mode, Tex>) {
     if (d) {
       if (leaves_number(t, full_tile)) {
@@ -642,41 +641,12 @@ static inline __attribute__((always_inline)) void draw_triangle(const ScreenTria
   else walk_spans(t, rt, rect, full_tile, counters, out);
 }
 
-// A bin entry's triangle.
-static inline const ScreenTriangle* bin_triangle(const BinRange& bin, uint32_t i) {
-  return reinterpret_cast<const ScreenTriangle*>(bin.arena + static_cast<std::size_t>(bin.refs[i] & ~kBinFullTile) * 16u);
-}
-
-// Draws the triangles of `bin` from entry i on while they have the draw state `ds` (of `draws`);
-// returns the first entry it did not draw. (A run per call: the call, its prologue and the tile's
-// invariants are paid once per run of a state instead of once per triangle.)
-template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
-uint32_t draw_run(const BinRange& bin, uint32_t i, const DrawState* ds, const DrawState* draws, const RasterTarget& rt,
-                  const TileRect& rect, RasterCounters& counters, DeferredTile* d) {
-  for (; i < bin.count; ++i) {
-    // A tile's triangles are wherever setup put them in the chunk's arena; when the triangles of
-    // a tile are far apart in submission order each one is a cache miss, so fetch ahead: both
-    // lines a header can straddle (48 bytes at any 16-byte granule), which took the Fillrate
-    // sweep's 10-pixel triangles (random places, every one a miss) from 36.6 to 32.4 ms a frame
-    // unlit and 66 to 58 ms shaded (AVX2, one thread, interleaved, medians of 5).
-    if (i + kPrefetchAhead < bin.count) {
-      const std::byte* next = reinterpret_cast<const std::byte*>(bin_triangle(bin, i + kPrefetchAhead));
-      __builtin_prefetch(next);
-      __builtin_prefetch(next + 63);
-    }
-    const ScreenTriangle* t = bin_triangle(bin, i);
-    if (&draws[t->draw] != ds) break;
-    draw_triangle<Mode, Tex, Perspective, PointLights>(*t, *ds, rt, rect, (bin.refs[i] & kBinFullTile) != 0, counters, d);
-  }
-  return i;
-}
-
-using DrawFn = uint32_t (*)(const BinRange&, uint32_t, const DrawState*, const DrawState*, const RasterTarget&, const TileRect&,
-                            RasterCounters&, DeferredTile*);
+using DrawFn = void (*)(const ScreenTriangle&, const DrawState&, const RasterTarget&, const TileRect&, bool,
+                        RasterCounters&, DeferredTile*);
 
 template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 struct DrawKernel {
-  static constexpr DrawFn fn = draw_run<Mode, Tex, Perspective, PointLights>;
+  static constexpr DrawFn fn = draw_triangle<Mode, Tex, Perspective, PointLights>;
 };
 
 using ShadeFn = void (*)(const DrawState&, const RasterTarget&, const TileRect&, DeferredTile&);
@@ -769,8 +739,21 @@ void raster_tile(const TileWork& work, RasterCounters& counters) {
   DeferredTile* deferred = nullptr;  // &deferred_tile while the current state (and its fragments) defers
   for (int b = 0; b < work.bin_count; ++b) {
     const BinRange& bin = work.bins[b];
-    for (uint32_t i = 0; i < bin.count;) {
-      const DrawState* ds = &work.draws[bin_triangle(bin, i)->draw];
+    for (uint32_t i = 0; i < bin.count; ++i) {
+      // A tile's triangles are wherever setup put them in the chunk's arena; when the triangles of
+      // a tile are far apart in submission order each one is a cache miss, so fetch ahead: both
+      // lines a header can straddle (48 bytes at any 16-byte granule), which took the Fillrate
+      // sweep's 10-pixel triangles (random places, every one a miss) from 36.6 to 32.4 ms a frame
+      // unlit and 66 to 58 ms shaded (AVX2, one thread, interleaved, medians of 5).
+      if (i + kPrefetchAhead < bin.count) {
+        const std::byte* next = bin.arena + static_cast<std::size_t>(bin.refs[i + kPrefetchAhead] & ~kBinFullTile) * 16u;
+        __builtin_prefetch(next);
+        __builtin_prefetch(next + 63);
+      }
+      const uint32_t ref = bin.refs[i];
+      const ScreenTriangle* t =
+          reinterpret_cast<const ScreenTriangle*>(bin.arena + static_cast<std::size_t>(ref & ~kBinFullTile) * 16u);
+      const DrawState* ds = &work.draws[t->draw];
       if (ds != last_state) {
         if (deferred) shade(*last_state, work.target, work.rect, *deferred);
         draw = select_draw<DrawKernel>(*ds);
@@ -780,7 +763,7 @@ void raster_tile(const TileWork& work, RasterCounters& counters) {
         if (!defer && deferred_tile.clear_pending) clear_colour_now();
         last_state = ds;
       }
-      i = draw(bin, i, ds, work.draws, work.target, work.rect, counters, deferred);
+      draw(*t, *ds, work.target, work.rect, (ref & kBinFullTile) != 0, counters, deferred);
     }
   }
   if (deferred) shade(*last_state, work.target, work.rect, *deferred);
