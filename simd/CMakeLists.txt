@@ -14,6 +14,7 @@ tilerast_isa_source(setup_avx2.cpp AVX2)
 # deeply (the sanitize preset's -O2) it cannot follow that and reports them as maybe used
 # uninitialized, in the AVX2 build of the kernel only. The SSE4.1 build of the same source keeps
 # the warning (the AVX-512 one has it off for its own reason, cmake/IsaFlags.cmake).
-set_property(SOURCE raster_avx2.cpp APPEND PROPERTY COMPILE_OPTIONS $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+set_property(SOURCE raster_avx2.cpp APPEND PROPERTY
+             COMPILE_OPTIONS $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 target_include_directories(tilerast_simd PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/core)
 target_link_libraries(tilerast_simd PRIVATE tilerast_options glm::glm)
