@@ -10,7 +10,10 @@
 //
 // Functions here are `static inline` on purpose: SIMD translation units include this header with
 // their own -m flags, and internal linkage keeps the linker from merging an AVX-512 copy into the
-// baseline code.
+// baseline code. They are also always inlined: in the large SIMD kernels GCC 12 called
+// scanline_walk_start and scanline_walk_next out of line (the scalar reference inlined them), and
+// the walk then lived in memory instead of registers. Inlined: unlit Fillrate/avx2 px:100 9.90 ->
+// 9.17 ms, px:500 5.12 -> 4.61 (avx512 9.52 -> 8.80, 4.82 -> 4.27; one thread, 3 rounds).
 #include <cstdint>
 
 #include "pipeline/fixed_point.h"
@@ -25,7 +28,7 @@ struct EdgeDda {
   int64_t q, r, d, step_q, step_r;
 };
 
-static inline void edge_dda_init(EdgeDda& e, int32_t xa, int32_t ya, int32_t xb, int32_t yb, int32_t row) {
+static inline __attribute__((always_inline)) void edge_dda_init(EdgeDda& e, int32_t xa, int32_t ya, int32_t xb, int32_t yb, int32_t row) {
   const int64_t dy = int64_t(yb) - ya, dx = int64_t(xb) - xa;
   const int64_t n = (int64_t(xa) - kSubpixelHalf) * dy + (pixel_centre_fixed(row) - ya) * dx;
   e.d = dy * kSubpixelOne;
@@ -36,9 +39,9 @@ static inline void edge_dda_init(EdgeDda& e, int32_t xa, int32_t ya, int32_t xb,
   e.step_r = s - e.step_q * e.d;
 }
 
-static inline int32_t edge_dda_x(const EdgeDda& e) { return static_cast<int32_t>(e.q + (e.r != 0)); }
+static inline __attribute__((always_inline)) int32_t edge_dda_x(const EdgeDda& e) { return static_cast<int32_t>(e.q + (e.r != 0)); }
 
-static inline void edge_dda_step(EdgeDda& e) {
+static inline __attribute__((always_inline)) void edge_dda_step(EdgeDda& e) {
   e.q += e.step_q;
   e.r += e.step_r;
   if (e.r >= e.d) {
@@ -60,12 +63,12 @@ struct ScanlineWalk {
 };
 
 // Rows a triangle covers: [first_row, end_row).
-static inline int32_t triangle_first_row(const ScreenTriangle& t) {
+static inline __attribute__((always_inline)) int32_t triangle_first_row(const ScreenTriangle& t) {
   return first_centre_at_or_after(t.y[0]);  // v0 is the topmost vertex
 }
 
 // The walk of t standing on `row`. (Returned by value: callers keep it in registers.)
-static inline ScanlineWalk scanline_walk_start(const ScreenTriangle& t, int32_t row) {
+static inline __attribute__((always_inline)) ScanlineWalk scanline_walk_start(const ScreenTriangle& t, int32_t row) {
   ScanlineWalk w{};
   // v0 is the minimum (y, x) already; order v1, v2.
   const bool swap = (t.y[2] < t.y[1]) || (t.y[2] == t.y[1] && t.x[2] < t.x[1]);
@@ -87,14 +90,14 @@ static inline ScanlineWalk scanline_walk_start(const ScreenTriangle& t, int32_t 
 }
 
 // Span [x_begin, x_end) of the current row; may be empty (x_end <= x_begin).
-static inline void scanline_walk_span(const ScanlineWalk& w, int32_t& x_begin, int32_t& x_end) {
+static inline __attribute__((always_inline)) void scanline_walk_span(const ScanlineWalk& w, int32_t& x_begin, int32_t& x_end) {
   const int32_t xl = edge_dda_x(w.lng);
   const int32_t xs = edge_dda_x(w.sht);
   x_begin = w.mid_left ? xs : xl;
   x_end = w.mid_left ? xl : xs;
 }
 
-static inline void scanline_walk_next(ScanlineWalk& w, const ScreenTriangle& t) {
+static inline __attribute__((always_inline)) void scanline_walk_next(ScanlineWalk& w, const ScreenTriangle& t) {
   edge_dda_step(w.lng);
   ++w.row;
   if (w.row != w.mid_row) {
