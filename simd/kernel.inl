@@ -260,6 +260,12 @@ static inline vi lane_offsets(const SmallEdges& e, vi ldx, vi ldy) {
 // (A sink keeps what it needs of the row, its start in the buffers it writes: worked out per lane
 // group, those addresses would be read back from the draw's structures after every store, which
 // the compiler must assume may have changed them.)
+// A sink whose block or span is a store or two (Out::kCheap) is also given the vectors where no
+// fragment passes, so the walk has no branch on the depth test: with the depth of what is there
+// unrelated to the triangle's, that branch is mispredicted often. Interleaved, one thread, 7
+// rounds: unlit Fillrate/avx2 px:10 28.8 -> 23.6 ms, px:100 9.09 -> 7.29, px:500 4.41 -> 3.73
+// (avx512 24.0 -> 21.6, 8.32 -> 7.28, 4.53 -> 3.78). Leaving values (a few interpolations and
+// masked stores a block) keeps the branch: without it FillrateShaded px:100 was 8-30% slower.
 
 // The part of t's pixel box inside rect, [x_lo, x_hi) x [y_begin, y_end); false when it is empty.
 struct TileBox {
@@ -326,7 +332,9 @@ void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect
       const vf z = vf_add(zrow, vf_mul(dz, fx));
       const vf old_z = load_block_f(rt.depth + at, stride);
       const vm pass = m_and(inside, m_gt_f(z, old_z));
-      if (!m_any(pass)) continue;
+      if constexpr (!Out::kCheap) {
+        if (!m_any(pass)) continue;
+      }
       store_block_f(rt.depth + at, stride, blend_f(pass, old_z, z));
       shaded += static_cast<uint64_t>(m_count(pass));
       out.block(bx, by, fx, z, pass);
@@ -379,7 +387,9 @@ void walk_spans(const ScreenTriangle& t, const RasterTarget& rt, const TileRect&
       const vf z = vf_add(zrow, vf_mul(dz, fx));
       const vf old_z = load_f(depth + gx);
       const vm pass = m_and(inside, m_gt_f(z, old_z));
-      if (!m_any(pass)) continue;
+      if constexpr (!Out::kCheap) {
+        if (!m_any(pass)) continue;
+      }
       store_f(depth + gx, blend_f(pass, old_z, z));
       shaded += static_cast<uint64_t>(m_count(pass));
       out.span(gx, fx, z, pass);
@@ -424,6 +434,7 @@ template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 struct ShadeNow : RowTerms<Mode, Tex, Perspective, PointLights> {
   using F = Fragments<Mode, Tex, Perspective, PointLights>;
   static constexpr bool kOneColour = Mode == ShadingMode::Unlit && Tex == TexFilter::None;
+  static constexpr bool kCheap = kOneColour;
   const RasterTarget& rt;
   uint32_t* color_row = nullptr;  // the current span's row
   vi one_colour;                  // kOneColour: every fragment's
@@ -481,6 +492,7 @@ static inline std::size_t tile_offset(const TileRect& rect, int x, int y) {
 template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 struct LeaveValues : RowTerms<Mode, Tex, Perspective, PointLights> {
   using F = Fragments<Mode, Tex, Perspective, PointLights>;
+  static constexpr bool kCheap = false;
   DeferredTile& d;
   const TileRect& rect;
 
@@ -499,6 +511,7 @@ struct LeaveValues : RowTerms<Mode, Tex, Perspective, PointLights> {
 // interpolates their values from its planes. Nothing of the draw is read here, so one walk serves
 // every shading mode.
 struct LeaveNumber {
+  static constexpr bool kCheap = true;
   DeferredTile& d;
   const TileRect& rect;
   vi number;
