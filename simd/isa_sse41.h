@@ -90,7 +90,6 @@ static inline void store_block_i(uint32_t* p, std::ptrdiff_t, vi a) { _mm_storeu
 static inline void store_block_f(float* p, std::ptrdiff_t, vf a) { _mm_storeu_ps(p, a); }
 
 // Stores of the lanes in m only (deferred shading's fragment values), as a load, blend and store.
-static inline void store_f_masked(float* p, vm m, vf a) { store_f(p, blend_f(m, load_f(p), a)); }
 static inline void store_block_f_masked(float* p, std::ptrdiff_t stride, vm m, vf a) {
   store_block_f(p, stride, blend_f(m, load_block_f(p, stride), a));
 }
