@@ -96,9 +96,9 @@ static inline void store_block_f(float* p, std::ptrdiff_t stride, vf a) {
 
 // Stores of the lanes in m only (deferred shading's fragment values): a load, blend and store.
 // vmaskmovps stores measured faster on an earlier VM (Stage/raster/sphere/avx2 11.0 -> 10.2 ms,
-// quads-64 36.2 -> 33.3, commit 2ba9ee1 of 2026-12-13), but on this one (AMD family 25 model 17, Zen 4) each takes
-// several cycles: Stage/raster/sphere/avx2 13.05 -> 9.72 ms with the blend, bunny 3.15 -> 2.36,
-// spot-1080p's frame 2.04 -> 1.64 (one thread, 5 interleaved rounds, 2026-12-21).
+// quads-64 36.2 -> 33.3, commit 2ba9ee1 of 2026-12-13), but on session 13's (AMD family 25 model
+// 17, Zen 4) each takes several cycles: Stage/raster/sphere/avx2 13.05 -> 9.72 ms with the blend,
+// bunny 3.15 -> 2.36, spot-1080p's frame 2.04 -> 1.64 (one thread, 5 interleaved rounds).
 static inline void store_block_f_masked(float* p, std::ptrdiff_t stride, vm m, vf a) {
   store_block_f(p, stride, blend_f(m, load_block_f(p, stride), a));
 }

@@ -28,7 +28,8 @@ struct EdgeDda {
   int64_t q, r, d, step_q, step_r;
 };
 
-static inline __attribute__((always_inline)) void edge_dda_init(EdgeDda& e, int32_t xa, int32_t ya, int32_t xb, int32_t yb, int32_t row) {
+static inline __attribute__((always_inline)) void edge_dda_init(EdgeDda& e, int32_t xa, int32_t ya, int32_t xb, int32_t yb,
+                                                                int32_t row) {
   const int64_t dy = int64_t(yb) - ya, dx = int64_t(xb) - xa;
   const int64_t n = (int64_t(xa) - kSubpixelHalf) * dy + (pixel_centre_fixed(row) - ya) * dx;
   e.d = dy * kSubpixelOne;
@@ -39,7 +40,9 @@ static inline __attribute__((always_inline)) void edge_dda_init(EdgeDda& e, int3
   e.step_r = s - e.step_q * e.d;
 }
 
-static inline __attribute__((always_inline)) int32_t edge_dda_x(const EdgeDda& e) { return static_cast<int32_t>(e.q + (e.r != 0)); }
+static inline __attribute__((always_inline)) int32_t edge_dda_x(const EdgeDda& e) {
+  return static_cast<int32_t>(e.q + (e.r != 0));
+}
 
 static inline __attribute__((always_inline)) void edge_dda_step(EdgeDda& e) {
   e.q += e.step_q;
@@ -90,7 +93,8 @@ static inline __attribute__((always_inline)) ScanlineWalk scanline_walk_start(co
 }
 
 // Span [x_begin, x_end) of the current row; may be empty (x_end <= x_begin).
-static inline __attribute__((always_inline)) void scanline_walk_span(const ScanlineWalk& w, int32_t& x_begin, int32_t& x_end) {
+static inline __attribute__((always_inline)) void scanline_walk_span(const ScanlineWalk& w, int32_t& x_begin,
+                                                                     int32_t& x_end) {
   const int32_t xl = edge_dda_x(w.lng);
   const int32_t xs = edge_dda_x(w.sht);
   x_begin = w.mid_left ? xs : xl;
