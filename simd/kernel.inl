@@ -265,7 +265,7 @@ static inline vi lane_offsets(const SmallEdges& e, vi ldx, vi ldy) {
 // unrelated to the triangle's, that branch is mispredicted often. Interleaved, one thread, 7
 // rounds: unlit Fillrate/avx2 px:10 28.8 -> 23.6 ms, px:100 9.09 -> 7.29, px:500 4.41 -> 3.73
 // (avx512 24.0 -> 21.6, 8.32 -> 7.28, 4.53 -> 3.78). Leaving values (a few interpolations and
-// masked stores a block) keeps the branch: without it FillrateShaded px:100 was 8-30% slower.
+// a store per value a block) keeps the branch: without it FillrateShaded px:100 was 8-30% slower.
 
 // The part of t's pixel box inside rect, [x_lo, x_hi) x [y_begin, y_end); false when it is empty.
 struct TileBox {
@@ -759,13 +759,12 @@ void raster_tile(const TileWork& work, RasterCounters& counters) {
       // sweep's 10-pixel triangles (random places, every one a miss) from 36.6 to 32.4 ms a frame
       // unlit and 66 to 58 ms shaded (AVX2, one thread, interleaved, medians of 5).
       if (i + kPrefetchAhead < bin.count) {
-        const std::byte* next = bin.arena + static_cast<std::size_t>(bin.refs[i + kPrefetchAhead] & ~kBinFullTile) * 16u;
+        const std::byte* next = reinterpret_cast<const std::byte*>(binned_triangle(bin.arena, bin.refs[i + kPrefetchAhead]));
         __builtin_prefetch(next);
         __builtin_prefetch(next + 63);
       }
       const uint32_t ref = bin.refs[i];
-      const ScreenTriangle* t =
-          reinterpret_cast<const ScreenTriangle*>(bin.arena + static_cast<std::size_t>(ref & ~kBinFullTile) * 16u);
+      const ScreenTriangle* t = binned_triangle(bin.arena, ref);
       const DrawState* ds = &work.draws[t->draw];
       if (ds != last_state) {
         if (deferred) shade(*last_state, work.target, work.rect, *deferred);

@@ -24,7 +24,9 @@ struct RasterTarget {
 // A bin reference: the triangle's byte offset in its chunk's arena in 16-byte granules (bits 0-30),
 // and bit 31 set when the triangle covers every pixel of the tile (no coverage test needed).
 inline constexpr uint32_t kBinFullTile = 0x80000000u;
-inline const ScreenTriangle* binned_triangle(const std::byte* arena, uint32_t ref) {
+// (static: the SIMD kernels call it too, and internal linkage keeps each ISA's copy its own, as in
+// edge_walk.h.)
+static inline const ScreenTriangle* binned_triangle(const std::byte* arena, uint32_t ref) {
   return reinterpret_cast<const ScreenTriangle*>(arena + static_cast<std::size_t>(ref & ~kBinFullTile) * 16u);
 }
 
