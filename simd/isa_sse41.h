@@ -49,7 +49,12 @@ static inline unsigned m_bits(vm a) { return static_cast<unsigned>(_mm_movemask_
 // Lane i gets lane i - 1 of a, lane 0 gets 0.
 static inline vi vi_lane_up(vi a) { return _mm_slli_si128(a, 4); }
 static inline bool m_any(vm a) { return _mm_movemask_ps(_mm_castsi128_ps(a)) != 0; }
-static inline int m_count(vm a) { return __builtin_popcount(static_cast<unsigned>(_mm_movemask_ps(_mm_castsi128_ps(a)))); }
+// SSE4.1 does not imply POPCNT (this unit is built without -mpopcnt), and __builtin_popcount was a
+// call into libgcc, 10% of Stage/raster/bunny/sse41's instructions; the four mask bits index a
+// table of counts packed in nibbles instead.
+static inline int m_count(vm a) {
+  return static_cast<int>((0x4332322132212110ull >> (4 * _mm_movemask_ps(_mm_castsi128_ps(a)))) & 15);
+}
 static inline vf blend_f(vm m, vf old_value, vf new_value) { return _mm_blendv_ps(old_value, new_value, _mm_castsi128_ps(m)); }
 static inline vi blend_i(vm m, vi old_value, vi new_value) {
   return _mm_castps_si128(_mm_blendv_ps(_mm_castsi128_ps(old_value), _mm_castsi128_ps(new_value), _mm_castsi128_ps(m)));
