@@ -207,6 +207,13 @@ static inline bool takes_blocks(const ScreenTriangle& t, bool full_tile, int32_t
          t.x[2] <= t.x[0] + ext && t.y[1] - t.y[0] <= ext && t.y[2] - t.y[0] <= ext;
 }
 
+// Twice the signed area of a triangle that takes_blocks(): (v1 - v0) x (v2 - v0), below 2^30 in
+// magnitude there (see SmallEdges). Formed once a triangle and given to the block walk, which
+// takes its edges' orientation from it (and the deferred draws their choice of sink).
+static inline int32_t small_area2(const ScreenTriangle& t) {
+  return (t.x[1] - t.x[0]) * (t.y[2] - t.y[0]) - (t.x[2] - t.x[0]) * (t.y[1] - t.y[0]);
+}
+
 // make_edge_functions() for a triangle that takes_blocks(), in 32-bit integers and relative to the
 // centre of its box's first pixel (bx0, by0), edge i in lane i (lane 3 is 0): edge i at that
 // centre (c0), and its steps per pixel in x and y. a * X + b * Y + c = a * (X - x_i) + b * (Y - y_i)
@@ -218,13 +225,13 @@ static inline bool takes_blocks(const ScreenTriangle& t, bool full_tile, int32_t
 struct SmallEdges {
   __m128i c0, step_x, step_y;
 };
-static inline __attribute__((always_inline)) SmallEdges small_edge_functions(const ScreenTriangle& t) {
+static inline __attribute__((always_inline)) SmallEdges small_edge_functions(const ScreenTriangle& t, int32_t area2) {
   const __m128i x = _mm_setr_epi32(t.x[0], t.x[1], t.x[2], 0), y = _mm_setr_epi32(t.y[0], t.y[1], t.y[2], 0);
   // Edge i runs from vertex i to vertex j = i + 1 (mod 3).
   const __m128i dx = _mm_sub_epi32(_mm_shuffle_epi32(x, _MM_SHUFFLE(3, 0, 2, 1)), x);
   const __m128i dy = _mm_sub_epi32(_mm_shuffle_epi32(y, _MM_SHUFFLE(3, 0, 2, 1)), y);
   // s makes the interior positive: a = -s * dy, b = s * dx.
-  const int32_t s = (t.x[1] - t.x[0]) * (t.y[2] - t.y[0]) > (t.x[2] - t.x[0]) * (t.y[1] - t.y[0]) ? 1 : -1;
+  const int32_t s = area2 > 0 ? 1 : -1;
   const __m128i a = _mm_sign_epi32(dy, _mm_set1_epi32(-s)), b = _mm_sign_epi32(dx, _mm_set1_epi32(s));
   // Top-left edges (dy != 0 ? a > 0 : b > 0) keep the centres on them; any other edge has bias 1.
   const __m128i zero = _mm_setzero_si128();
@@ -253,7 +260,8 @@ static inline vi lane_offsets(const SmallEdges& e, vi ldx, vi ldy) {
 // coverage, the depth test and the depth write (and the overdraw count). walk_blocks visits blocks
 // (for the triangles that takes_blocks()), walk_spans the rows' spans. What becomes of the passing
 // fragments is `out`'s:
-//   out.block_row(fy)                     before the first fragments of a row of blocks (fy per lane)
+//   out.block_row(by, fy)                 before the first fragments of a row of blocks (its first
+//                                         pixel row by, fy per lane)
 //   out.block(bx, by, fx, z, pass)        a kBlockW x kBlockH block at pixel (bx, by)
 //   out.span_row(y, fy)                   before the first fragments of a span (row y, fy of it)
 //   out.span(gx, fx, z, pass)             kLanes pixels of that row from the aligned x = gx
@@ -277,7 +285,8 @@ static inline bool box_in_tile(const ScreenTriangle& t, const TileRect& rect, Ti
 }
 
 template <class Out>
-void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect& rect, RasterCounters& counters, Out& out) {
+void walk_blocks(const ScreenTriangle& t, int32_t area2, const RasterTarget& rt, const TileRect& rect, RasterCounters& counters,
+                 Out& out) {
   TileBox box;
   if (!box_in_tile(t, rect, box)) return;
   const auto [y_begin, y_end, x_lo, x_hi] = box;
@@ -288,7 +297,7 @@ void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect
   // lane from the exact edge functions (top-left rule folded in) in 32-bit integers: relative to
   // the centre of pixel (bx0, by0) every term stays below 2^30, see kSmallExtent. The same pixel
   // set as the scanline walk (tests compare them), without its divisions.
-  const SmallEdges e = small_edge_functions(t);
+  const SmallEdges e = small_edge_functions(t, area2);
   const vi ldx = block_lane_dx(), ldy = block_lane_dy();
   const vi lane_e0 = lane_offsets<0>(e, ldx, ldy), lane_e1 = lane_offsets<1>(e, ldx, ldy), lane_e2 = lane_offsets<2>(e, ldx, ldy);
   const vi vx_lo = vi_set1(x_lo), vx_hi = vi_set1(x_hi), vy_lo = vi_set1(y_begin), vy_hi = vi_set1(y_end);
@@ -322,7 +331,7 @@ void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect
       if (!m_any(inside)) continue;
       if (!row_ready) {  // the row terms c + dy * fy, per lane (lanes sit on different rows)
         zrow = vf_add(vf_set1(t.depth.c), vf_mul(vf_set1(t.depth.dy), fy));
-        out.block_row(fy);
+        out.block_row(by, fy);
         row_ready = true;
       }
       covered += static_cast<uint64_t>(m_count(inside));
@@ -412,7 +421,7 @@ struct RowTerms {
   vf rows[F::kRowValues > 0 ? F::kRowValues : 1];
 
   RowTerms(const DrawState& d, const ScreenTriangle& t) : ds(d), pl(reinterpret_cast<const Plane*>(&t + 1)) {}
-  void block_row(vf fy) {  // lanes on different rows
+  void block_row(int, vf fy) {  // lanes on different rows
     for (int s = 0; s < F::kRowValues; ++s) {
       const Plane& p = pl[F::plane_of(ds, s)];
       rows[s] = vf_add(vf_set1(p.c), vf_mul(vf_set1(p.dy), fy));
@@ -436,7 +445,7 @@ struct ShadeNow : RowTerms<Mode, Tex, Perspective, PointLights> {
   static constexpr bool kOneColour = Mode == ShadingMode::Unlit && Tex == TexFilter::None;
   static constexpr bool kCheap = kOneColour;
   const RasterTarget& rt;
-  uint32_t* color_row = nullptr;  // the current span's row
+  uint32_t* color_row = nullptr;  // the current span's row, or the current block row's first
   vi one_colour;                  // kOneColour: every fragment's
 
   ShadeNow(const DrawState& d, const ScreenTriangle& t, const RasterTarget& r)
@@ -450,10 +459,15 @@ struct ShadeNow : RowTerms<Mode, Tex, Perspective, PointLights> {
       return F::shade_values(this->ds, v, pass);
     }
   }
-  void block(int bx, int by, vf fx, vf z, vm pass) {
-    uint32_t* color = rt.color + static_cast<std::size_t>(by) * rt.stride + bx;
+  void block_row(int by, vf fy) {
+    color_row = rt.color + static_cast<std::size_t>(by) * rt.stride;
+    RowTerms<Mode, Tex, Perspective, PointLights>::block_row(by, fy);
+  }
+  void block(int bx, int, vf fx, vf z, vm pass) {
+    uint32_t* color = color_row + bx;
     const vi c = shade(fx, z, pass);
-    store_block_i(color, rt.stride, blend_i(pass, load_block_i(color, rt.stride), c));
+    const std::ptrdiff_t stride = rt.stride;
+    store_block_i(color, stride, blend_i(pass, load_block_i(color, stride), c));
   }
   void span_row(int y, float fy) {
     color_row = rt.color + static_cast<std::size_t>(y) * rt.stride;
@@ -496,14 +510,22 @@ struct LeaveValues : RowTerms<Mode, Tex, Perspective, PointLights> {
   DeferredTile& d;
   const TileRect& rect;
 
+  std::ptrdiff_t row = 0;  // tile_offset(rect, x, by) - x for the current block row's first row by
+
   LeaveValues(const DrawState& s, const ScreenTriangle& t, DeferredTile& dt, const TileRect& r)
       : RowTerms<Mode, Tex, Perspective, PointLights>(s, t), d(dt), rect(r) {}
-  void block(int bx, int by, vf fx, vf z, vm pass) {
+  void block_row(int by, vf fy) {
+    row = static_cast<std::ptrdiff_t>(tile_offset(rect, rect.x0, by)) - rect.x0;
+    RowTerms<Mode, Tex, Perspective, PointLights>::block_row(by, fy);
+  }
+  void block(int bx, int, vf fx, vf z, vm pass) {
     vf v[F::kStored];
     this->values(fx, z, v);
-    const std::size_t at = tile_offset(rect, bx, by);
-    for (int k = 0; k < F::kStored; ++k) store_block_f_masked(d.values + k * kDeferredPlane + at, kDeferredTile, pass, v[k]);
-    store_block_i(d.words + at, kDeferredTile, blend_i(pass, load_block_i(d.words + at, kDeferredTile), vi_set1(kValuesLeft)));
+    // The planes' start, read once: every store below may alias d as far as the compiler knows.
+    float* const values = d.values + (row + bx);
+    uint32_t* const words = d.words + (row + bx);
+    for (int k = 0; k < F::kStored; ++k) store_block_f_masked(values + k * kDeferredPlane, kDeferredTile, pass, v[k]);
+    store_block_i(words, kDeferredTile, blend_i(pass, load_block_i(words, kDeferredTile), vi_set1(kValuesLeft)));
   }
 };
 
@@ -534,9 +556,10 @@ struct LeaveNumber {
 // quads-64 unchanged; a limit of 128 pixels cost spot-1080p 5-8%.
 constexpr int64_t kNumberArea = 256;
 
-static inline bool leaves_number(const ScreenTriangle& t, bool full_tile) {
+// When it does not, area2 is small_area2(t), for walk_blocks.
+static inline __attribute__((always_inline)) bool leaves_number(const ScreenTriangle& t, bool full_tile, int32_t& area2) {
   if (full_tile || !takes_blocks(t, false, kSmallExtent)) return true;
-  const int64_t area2 = int64_t(t.x[1] - t.x[0]) * (t.y[2] - t.y[0]) - int64_t(t.x[2] - t.x[0]) * (t.y[1] - t.y[0]);
+  area2 = small_area2(t);
   return (area2 < 0 ? -area2 : area2) > 2 * kNumberArea * kSubpixelOne * kSubpixelOne;
 }
 
@@ -636,7 +659,8 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
                    bool full_tile, RasterCounters& counters, DeferredTile* d) {
   if constexpr (kDefers<Mode, Tex>) {
     if (d) {
-      if (leaves_number(t, full_tile)) {
+      int32_t area2 = 0;
+      if (leaves_number(t, full_tile, area2)) {
         if (d->count == kDeferredTriangles) shade_deferred<Mode, Tex, Perspective, PointLights>(ds, rt, rect, *d);
         d->triangles[d->count] = &t;
         LeaveNumber out{*d, rect, vi_set1(static_cast<int32_t>(d->count + kFirstNumber))};
@@ -644,13 +668,13 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
         walk_spans(t, rt, rect, full_tile, counters, out);
       } else {
         LeaveValues<Mode, Tex, Perspective, PointLights> out(ds, t, *d, rect);
-        walk_blocks(t, rt, rect, counters, out);
+        walk_blocks(t, area2, rt, rect, counters, out);
       }
       return;
     }
   }
   ShadeNow<Mode, Tex, Perspective, PointLights> out(ds, t, rt);
-  if (takes_blocks(t, full_tile, kSmallExtentFor<Mode, Tex>)) walk_blocks(t, rt, rect, counters, out);
+  if (takes_blocks(t, full_tile, kSmallExtentFor<Mode, Tex>)) walk_blocks(t, small_area2(t), rt, rect, counters, out);
   else walk_spans(t, rt, rect, full_tile, counters, out);
 }
 
