@@ -710,20 +710,24 @@ void clear_tile(const TileWork& w) {
   const vi none = vi_set1(0);
   // Tiles start at multiples of 16 and rows are padded to 16, so whole groups cover the tile.
   const int x_end = (w.rect.x1 + kLanes - 1) & ~(kLanes - 1);
+  // The buffers, read once (every store below may alias w as far as the compiler knows).
+  uint32_t* const colour_buffer = w.target.color;
+  float* const depth_buffer = w.target.depth;
+  uint32_t* const overdraw_buffer = w.target.overdraw;
   for (int y = w.rect.y0; y < w.rect.y1; ++y) {
     const std::size_t row = static_cast<std::size_t>(y) * w.target.stride;
     for (int x = w.rect.x0; x < x_end; x += kLanes) {
       if constexpr (Streaming) {
-        if constexpr (Colour) stream_i(w.target.color + row + x, color);
+        if constexpr (Colour) stream_i(colour_buffer + row + x, color);
         if constexpr (Depth) {
-          stream_f(w.target.depth + row + x, zero);
-          if (w.target.overdraw) stream_i(w.target.overdraw + row + x, none);
+          stream_f(depth_buffer + row + x, zero);
+          if (overdraw_buffer) stream_i(overdraw_buffer + row + x, none);
         }
       } else {
-        if constexpr (Colour) store_i(w.target.color + row + x, color);
+        if constexpr (Colour) store_i(colour_buffer + row + x, color);
         if constexpr (Depth) {
-          store_f(w.target.depth + row + x, zero);
-          if (w.target.overdraw) store_i(w.target.overdraw + row + x, none);
+          store_f(depth_buffer + row + x, zero);
+          if (overdraw_buffer) store_i(overdraw_buffer + row + x, none);
         }
       }
     }
