@@ -55,6 +55,12 @@ static inline int m_count(vm a) { return __builtin_popcount(static_cast<unsigned
 static inline vf blend_f(vm m, vf old_value, vf new_value) { return _mm256_blendv_ps(old_value, new_value, _mm256_castsi256_ps(m)); }
 static inline vi blend_i(vm m, vi old_value, vi new_value) { return _mm256_blendv_epi8(old_value, new_value, m); }
 static inline vi count_lanes(vm m, vi counts) { return _mm256_sub_epi32(counts, m); }
+// The sum of the lanes.
+static inline int32_t vi_sum(vi a) {
+  const __m128i h = _mm_add_epi32(_mm256_castsi256_si128(a), _mm256_extracti128_si256(a, 1));
+  const __m128i s = _mm_add_epi32(h, _mm_shuffle_epi32(h, _MM_SHUFFLE(1, 0, 3, 2)));
+  return _mm_cvtsi128_si32(_mm_add_epi32(s, _mm_shuffle_epi32(s, _MM_SHUFFLE(2, 3, 0, 1))));
+}
 // Lanes where a >= 0.
 static inline vm m_nonneg(vi a) { return _mm256_cmpgt_epi32(a, _mm256_set1_epi32(-1)); }
 // Lane I of a four-lane vector in every lane (the block walk keeps its three edges in one).

@@ -54,6 +54,8 @@ static inline int m_count(vm a) { return __builtin_popcount(static_cast<unsigned
 static inline vf blend_f(vm m, vf old_value, vf new_value) { return _mm512_mask_blend_ps(m, old_value, new_value); }
 static inline vi blend_i(vm m, vi old_value, vi new_value) { return _mm512_mask_blend_epi32(m, old_value, new_value); }
 static inline vi count_lanes(vm m, vi counts) { return _mm512_mask_add_epi32(counts, m, counts, _mm512_set1_epi32(1)); }
+// The sum of the lanes.
+static inline int32_t vi_sum(vi a) { return _mm512_reduce_add_epi32(a); }
 // Lanes where a >= 0.
 static inline vm m_nonneg(vi a) { return _mm512_cmpgt_epi32_mask(a, _mm512_set1_epi32(-1)); }
 // Lane I of a four-lane vector in every lane (the block walk keeps its three edges in one).

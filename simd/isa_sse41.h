@@ -60,6 +60,11 @@ static inline vi blend_i(vm m, vi old_value, vi new_value) {
   return _mm_castps_si128(_mm_blendv_ps(_mm_castsi128_ps(old_value), _mm_castsi128_ps(new_value), _mm_castsi128_ps(m)));
 }
 static inline vi count_lanes(vm m, vi counts) { return _mm_sub_epi32(counts, m); }  // +1 where set
+// The sum of the lanes.
+static inline int32_t vi_sum(vi a) {
+  const __m128i s = _mm_add_epi32(a, _mm_shuffle_epi32(a, _MM_SHUFFLE(1, 0, 3, 2)));
+  return _mm_cvtsi128_si32(_mm_add_epi32(s, _mm_shuffle_epi32(s, _MM_SHUFFLE(2, 3, 0, 1))));
+}
 // Lanes where a >= 0.
 static inline vm m_nonneg(vi a) { return _mm_cmpgt_epi32(a, _mm_set1_epi32(-1)); }
 // Lane I of a four-lane vector in every lane (the block walk keeps its three edges in one).

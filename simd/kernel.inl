@@ -361,7 +361,10 @@ void walk_spans(const ScreenTriangle& t, const RasterTarget& rt, const TileRect&
   const auto [y_begin, y_end, x_lo, x_hi] = box;
   const vi lanes = vi_lanes();
   const vf dz = vf_set1(t.depth.dx);
-  uint64_t covered = 0, shaded = 0;
+  uint64_t covered = 0;
+  // The passing fragments counted per lane (at most the tile's pixels each) and summed at the end:
+  // one vector operation a lane group instead of a mask move, a count and an add.
+  vi shaded = vi_set1(0);
   ScanlineWalk walk = full_tile ? ScanlineWalk{} : scanline_walk_start(t, y_begin);
   // The target, read once (the sink's stores would make the compiler read it again every row).
   float* const depth_rows = rt.depth;
@@ -400,12 +403,12 @@ void walk_spans(const ScreenTriangle& t, const RasterTarget& rt, const TileRect&
         if (!m_any(pass)) continue;
       }
       store_f(depth + gx, blend_f(pass, old_z, z));
-      shaded += static_cast<uint64_t>(m_count(pass));
+      shaded = count_lanes(pass, shaded);
       out.span(gx, fx, z, pass);
     }
   }
   counters.pixels_covered += covered;
-  counters.pixels_shaded += shaded;
+  counters.pixels_shaded += static_cast<uint64_t>(vi_sum(shaded));
 }
 
 // The row terms (c + dy * fy) of a triangle's attribute planes, for the sinks that interpolate as
