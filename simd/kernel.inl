@@ -355,7 +355,13 @@ void walk_blocks(const ScreenTriangle& t, int32_t area2, const RasterTarget& rt,
 
 template <class Out>
 void walk_spans(const ScreenTriangle& t, const RasterTarget& rt, const TileRect& rect, bool full_tile,
-                RasterCounters& counters, Out& out) {
+                RasterCounters& counters, Out& sink) {
+  // A sink whose walk is compiled on its own (Out::kWalkCopies) is copied: through the reference
+  // every store may alias its fields (the row's start, the number it writes), which were read again
+  // for every lane group. Scene/quads-64/avx2's raster: 634M -> 567M instructions (callgrind). A
+  // sink made in the function the walk is inlined into needs no copy (for ShadeNow's one-colour
+  // spans the copy cost 0.5-1%).
+  std::conditional_t<Out::kWalkCopies, Out, Out&> out = sink;
   TileBox box;
   if (!box_in_tile(t, rect, box)) return;
   const auto [y_begin, y_end, x_lo, x_hi] = box;
@@ -447,6 +453,7 @@ struct ShadeNow : RowTerms<Mode, Tex, Perspective, PointLights> {
   using F = Fragments<Mode, Tex, Perspective, PointLights>;
   static constexpr bool kOneColour = Mode == ShadingMode::Unlit && Tex == TexFilter::None;
   static constexpr bool kCheap = kOneColour;
+  static constexpr bool kWalkCopies = false;
   const RasterTarget& rt;
   uint32_t* color_row = nullptr;  // the current span's row, or the current block row's first
   vi one_colour;                  // kOneColour: every fragment's
@@ -537,6 +544,7 @@ struct LeaveValues : RowTerms<Mode, Tex, Perspective, PointLights> {
 // every shading mode.
 struct LeaveNumber {
   static constexpr bool kCheap = true;
+  static constexpr bool kWalkCopies = true;  // walk_spans<LeaveNumber> is one function for every mode
   DeferredTile& d;
   const TileRect& rect;
   vi number;

@@ -3,6 +3,7 @@
 // Headers the kernel needs, included here at file scope, before the kernel's namespace.
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 
 #include "kernels.h"
 #include "pipeline/draw_dispatch.h"
