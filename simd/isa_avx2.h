@@ -42,6 +42,7 @@ template <int N> static inline vi vi_srl(vi a) { return _mm256_srli_epi32(a, N);
 static inline vm m_gt_f(vf a, vf b) { return _mm256_castps_si256(_mm256_cmp_ps(a, b, _CMP_GT_OQ)); }
 static inline vm m_ge_i(vi a, vi b) { return _mm256_xor_si256(_mm256_cmpgt_epi32(b, a), _mm256_set1_epi32(-1)); }
 static inline vm m_lt_i(vi a, vi b) { return _mm256_cmpgt_epi32(b, a); }
+static inline vm m_all() { return _mm256_set1_epi32(-1); }  // every lane
 static inline vm m_and(vm a, vm b) { return _mm256_and_si256(a, b); }
 static inline vm m_andnot(vm a, vm b) { return _mm256_andnot_si256(a, b); }  // b and not a
 static inline vm m_eq_i(vi a, vi b) { return _mm256_cmpeq_epi32(a, b); }

@@ -43,6 +43,7 @@ template <int N> static inline vi vi_srl(vi a) { return _mm512_srli_epi32(a, N);
 static inline vm m_gt_f(vf a, vf b) { return _mm512_cmp_ps_mask(a, b, _CMP_GT_OQ); }
 static inline vm m_ge_i(vi a, vi b) { return _mm512_cmpge_epi32_mask(a, b); }
 static inline vm m_lt_i(vi a, vi b) { return _mm512_cmplt_epi32_mask(a, b); }
+static inline vm m_all() { return static_cast<vm>(0xFFFF); }  // every lane
 static inline vm m_and(vm a, vm b) { return static_cast<vm>(a & b); }
 static inline vm m_andnot(vm a, vm b) { return static_cast<vm>(~a & b); }  // b and not a
 static inline vm m_eq_i(vi a, vi b) { return _mm512_cmpeq_epi32_mask(a, b); }

@@ -353,9 +353,48 @@ void walk_blocks(const ScreenTriangle& t, int32_t area2, const RasterTarget& rt,
   counters.pixels_shaded += shaded;
 }
 
+// walk_spans for a triangle that covers the whole tile, when the tile is whole lane groups wide (all
+// of quads-64's layers), for a cheap sink: every lane of every row is inside, so the lanes' x and
+// their comparison with the span's ends are left out. callgrind, Scene/quads-64/avx2's raster:
+// 567M -> 469M instructions. Kept apart from walk_spans' loop, whose registers it cost otherwise:
+// as a second loop in walk_spans, unlit Fillrate/avx2 px:100 +2.5%; with the lane group a helper
+// shared by both, +1.4%.
+template <class Out>
+__attribute__((noinline)) void walk_covered_tile(const ScreenTriangle& t, const RasterTarget& rt, const TileRect& rect,
+                                                 RasterCounters& counters, Out& sink) {
+  std::conditional_t<Out::kWalkCopies, Out, Out&> out = sink;  // see walk_spans
+  const vf dz = vf_set1(t.depth.dx);
+  vi shaded = vi_set1(0);
+  const vf fx0 = vf_add(vf_add(vf_from_vi(vi_sub(vi_lanes(), vi_set1(t.bx0))), vf_set1(0.5f)), vf_set1(static_cast<float>(rect.x0)));
+  float fy = static_cast<float>(rect.y0 - t.by0) + 0.5f;
+  for (int y = rect.y0; y < rect.y1; ++y, fy += 1.0f) {
+    const vf zrow = vf_set1(t.depth.c + t.depth.dy * fy);
+    out.span_row(y, fy);
+    float* depth = rt.depth + y * rt.stride;
+    uint32_t* overdraw = rt.overdraw ? rt.overdraw + y * rt.stride : nullptr;
+    vf fx = fx0;
+    for (int gx = rect.x0; gx < rect.x1; gx += kLanes, fx = vf_add(fx, vf_set1(static_cast<float>(kLanes)))) {
+      // walk_spans' lane group with every lane inside (and, the sink being cheap, no branch).
+      if (overdraw) store_i(overdraw + gx, count_lanes(m_all(), load_i(overdraw + gx)));
+      const vf z = vf_add(zrow, vf_mul(dz, fx)), old_z = load_f(depth + gx);
+      const vm pass = m_gt_f(z, old_z);
+      store_f(depth + gx, blend_f(pass, old_z, z));
+      shaded = count_lanes(pass, shaded);
+      out.span(gx, fx, z, pass);
+    }
+  }
+  counters.pixels_covered += static_cast<uint64_t>(rect.x1 - rect.x0) * static_cast<uint64_t>(rect.y1 - rect.y0);
+  counters.pixels_shaded += static_cast<uint64_t>(vi_sum(shaded));
+}
+
 template <class Out>
 void walk_spans(const ScreenTriangle& t, const RasterTarget& rt, const TileRect& rect, bool full_tile,
                 RasterCounters& counters, Out& sink) {
+  // (Only where the walk is a function of its own: in the draws it is inlined into, ShadeNow's, the
+  // test alone cost the draw registers, unlit Fillrate/avx2 px:10 +4.9%.)
+  if constexpr (Out::kCheap && Out::kWalkCopies) {
+    if (full_tile && ((rect.x0 | rect.x1) & (kLanes - 1)) == 0) return walk_covered_tile(t, rt, rect, counters, sink);
+  }
   // A sink whose walk is compiled on its own (Out::kWalkCopies) is copied: through the reference
   // every store may alias its fields (the row's start, the number it writes), which were read again
   // for every lane group. Scene/quads-64/avx2's raster: 634M -> 567M instructions (callgrind). A
