@@ -549,6 +549,10 @@ constexpr std::size_t kDeferredPlane = kDeferredPixels;  // floats per value pla
 static inline std::size_t tile_offset(const TileRect& rect, int x, int y) {
   return static_cast<std::size_t>(y - rect.y0) * kDeferredTile + static_cast<std::size_t>(x - rect.x0);
 }
+// tile_offset(rect, x, y) - x: what the sinks keep of a row, to add the frame's x to.
+static inline std::ptrdiff_t tile_row_offset(const TileRect& rect, int y) {
+  return static_cast<std::ptrdiff_t>(tile_offset(rect, rect.x0, y)) - rect.x0;
+}
 
 // Deferring a small triangle (walk_blocks): its fragments leave their values, interpolated as
 // they pass; looking its planes up again for each of the few pixels it has would cost more.
@@ -559,12 +563,12 @@ struct LeaveValues : RowTerms<Mode, Tex, Perspective, PointLights> {
   DeferredTile& d;
   const TileRect& rect;
 
-  std::ptrdiff_t row = 0;  // tile_offset(rect, x, by) - x for the current block row's first row by
+  std::ptrdiff_t row = 0;  // tile_row_offset of the current block row's first row
 
   LeaveValues(const DrawState& s, const ScreenTriangle& t, DeferredTile& dt, const TileRect& r)
       : RowTerms<Mode, Tex, Perspective, PointLights>(s, t), d(dt), rect(r) {}
   void block_row(int by, vf fy) {
-    row = static_cast<std::ptrdiff_t>(tile_offset(rect, rect.x0, by)) - rect.x0;
+    row = tile_row_offset(rect, by);
     RowTerms<Mode, Tex, Perspective, PointLights>::block_row(by, fy);
   }
   void block(int bx, int, vf fx, vf z, vm pass) {
@@ -588,9 +592,9 @@ struct LeaveNumber {
   const TileRect& rect;
   vi number;
   uint32_t* words = d.words;
-  std::ptrdiff_t row = 0;  // tile_offset(rect, x, y) - x for the current span's row y
+  std::ptrdiff_t row = 0;  // tile_row_offset of the current span's row
 
-  void span_row(int y, float) { row = static_cast<std::ptrdiff_t>(tile_offset(rect, rect.x0, y)) - rect.x0; }
+  void span_row(int y, float) { row = tile_row_offset(rect, y); }
   void span(int gx, vf, vf, vm pass) {
     uint32_t* at = words + (row + gx);
     store_i(at, blend_i(pass, load_i(at), number));
