@@ -200,11 +200,18 @@ struct Fragments {
   }
 };
 
+// Whether the tile is whole blocks wide and high (every tile but, in some frame sizes, those of the
+// last column or row): there the blocks walk_blocks visits never leave it, see walk_blocks. (Tiles
+// start at multiples of 16, so the tile's far edges decide.)
+static inline bool tile_of_whole_blocks(const TileRect& rect) {
+  return ((rect.x1 & (kBlockW - 1)) | (rect.y1 & (kBlockH - 1))) == 0;
+}
+
 // Whether triangle t takes the block path: its other vertices lie within `ext` fixed-point units of
-// v0 (ext at most kSmallExtent), and it does not cover the whole tile.
-static inline bool takes_blocks(const ScreenTriangle& t, bool full_tile, int32_t ext) {
-  return !full_tile && t.x[0] - ext <= t.x[1] && t.x[1] <= t.x[0] + ext && t.x[0] - ext <= t.x[2] &&
-         t.x[2] <= t.x[0] + ext && t.y[1] - t.y[0] <= ext && t.y[2] - t.y[0] <= ext;
+// v0 (ext at most kSmallExtent), it does not cover the whole tile, and the tile is whole blocks.
+static inline bool takes_blocks(const ScreenTriangle& t, const TileRect& rect, bool full_tile, int32_t ext) {
+  return !full_tile && tile_of_whole_blocks(rect) && t.x[0] - ext <= t.x[1] && t.x[1] <= t.x[0] + ext &&
+         t.x[0] - ext <= t.x[2] && t.x[2] <= t.x[0] + ext && t.y[1] - t.y[0] <= ext && t.y[2] - t.y[0] <= ext;
 }
 
 // Twice the signed area of a triangle that takes_blocks(): (v1 - v0) x (v2 - v0), below 2^30 in
@@ -242,12 +249,13 @@ static inline __attribute__((always_inline)) SmallEdges small_edge_functions(con
           _mm_slli_epi32(a, kSubpixelBits), _mm_slli_epi32(b, kSubpixelBits)};
 }
 
-// Where the blocks of `size` pixels (a power of two) covering [lo, hi) start along one axis of the
-// tile [r0, r1).
+// Where the blocks of `size` pixels (a power of two) covering [lo, hi) start along one axis of a
+// tile that ends at r1 and is whole blocks long: at lo, or moved back so that the last ends at r1.
+// (They stay in the tile: [lo, hi) is in it, so the blocks' whole length is at most the tile's.)
 template <int size>
-static inline int block_start(int lo, int hi, int r0, int r1) {
+static inline int block_start(int lo, int hi, int r1) {
   const int whole = (hi - lo + size - 1) & ~(size - 1);  // (hi > lo)
-  return r1 - r0 >= whole ? imin(lo, r1 - whole) : lo & ~(size - 1);
+  return imin(lo, r1 - whole);
 }
 
 // Edge I's value at each lane's pixel of a block, less its value at the block's first pixel.
@@ -300,15 +308,17 @@ void walk_blocks(const ScreenTriangle& t, int32_t area2, const RasterTarget& rt,
   const SmallEdges e = small_edge_functions(t, area2);
   const vi ldx = block_lane_dx(), ldy = block_lane_dy();
   const vi lane_e0 = lane_offsets<0>(e, ldx, ldy), lane_e1 = lane_offsets<1>(e, ldx, ldy), lane_e2 = lane_offsets<2>(e, ldx, ldy);
-  const vi vx_lo = vi_set1(x_lo), vx_hi = vi_set1(x_hi), vy_lo = vi_set1(y_begin), vy_hi = vi_set1(y_end);
   const std::ptrdiff_t stride = rt.stride;
   // The blocks start at the box's first pixel, moved back when the last would leave the tile
   // (another worker may be drawing the next one), so the fewest blocks the box's size allows cover
   // it: a box of 4 x 4 pixels is 2 blocks of 4 x 2 instead of 4.4 on average on the multiples of
-  // the block size. (A tile narrower than those blocks only occurs at the frame's right or bottom
-  // edge, where rows and columns are padded; there they sit on the multiples.)
-  const int first_bx = block_start<kBlockW>(x_lo, x_hi, rect.x0, rect.x1);
-  const int first_by = block_start<kBlockH>(y_begin, y_end, rect.y0, rect.y1);
+  // the block size. The tile being whole blocks (takes_blocks), they never leave it, and so a lane
+  // inside the three edges is inside the box as well: its pixel is in the tile, so in the frame,
+  // and its centre is covered, so within the triangle's box (which holds every covered centre of
+  // the frame). Hence no test of the lanes against the box (8 of the 27 instructions of a block
+  // visit on AVX2, and 5 a row of blocks).
+  const int first_bx = block_start<kBlockW>(x_lo, x_hi, rect.x1);
+  const int first_by = block_start<kBlockH>(y_begin, y_end, rect.y1);
   // The edges at each block's first pixel, stepped from block to block (exact: integers, and every
   // block stepped to lies within the widened box of kSmallExtent).
   const __m128i block_step_x = _mm_mullo_epi32(e.step_x, _mm_set1_epi32(kBlockW));
@@ -316,20 +326,17 @@ void walk_blocks(const ScreenTriangle& t, int32_t area2, const RasterTarget& rt,
   __m128i row_edges = _mm_add_epi32(_mm_add_epi32(e.c0, _mm_mullo_epi32(e.step_x, _mm_set1_epi32(first_bx - t.bx0))),
                                     _mm_mullo_epi32(e.step_y, _mm_set1_epi32(first_by - t.by0)));
   for (int by = first_by; by < y_end; by += kBlockH, row_edges = _mm_add_epi32(row_edges, block_step_y)) {
-    const vi y = vi_add(vi_set1(by), ldy);
-    const vm rows_in = m_and(m_ge_i(y, vy_lo), m_lt_i(y, vy_hi));
-    const vf fy = vf_add(vf_from_vi(vi_sub(y, vi_set1(t.by0))), vf_set1(0.5f));
     bool row_ready = false;
-    vf zrow = vf_set1(0.0f);
+    vf fy = vf_set1(0.0f), zrow = fy;  // (set at the row's first block with fragments)
     __m128i edges = row_edges;
     for (int bx = first_bx; bx < x_hi; bx += kBlockW, edges = _mm_add_epi32(edges, block_step_x)) {
-      const vi x = vi_add(vi_set1(bx), ldx);
       // Inside all three edges: no sign bit in any of their values.
       const vi ev = vi_or(vi_or(vi_add(vi_splat_lane<0>(edges), lane_e0), vi_add(vi_splat_lane<1>(edges), lane_e1)),
                           vi_add(vi_splat_lane<2>(edges), lane_e2));
-      const vm inside = m_and(m_and(rows_in, m_nonneg(ev)), m_and(m_ge_i(x, vx_lo), m_lt_i(x, vx_hi)));
+      const vm inside = m_nonneg(ev);
       if (!m_any(inside)) continue;
       if (!row_ready) {  // the row terms c + dy * fy, per lane (lanes sit on different rows)
+        fy = vf_add(vf_from_vi(vi_add(vi_set1(by - t.by0), ldy)), vf_set1(0.5f));
         zrow = vf_add(vf_set1(t.depth.c), vf_mul(vf_set1(t.depth.dy), fy));
         out.block_row(by, fy);
         row_ready = true;
@@ -337,7 +344,7 @@ void walk_blocks(const ScreenTriangle& t, int32_t area2, const RasterTarget& rt,
       covered += static_cast<uint64_t>(m_count(inside));
       const std::size_t at = static_cast<std::size_t>(by) * rt.stride + bx;
       if (rt.overdraw) store_block_i(rt.overdraw + at, stride, count_lanes(inside, load_block_i(rt.overdraw + at, stride)));
-      const vf fx = vf_add(vf_from_vi(vi_sub(x, vi_set1(t.bx0))), vf_set1(0.5f));
+      const vf fx = vf_add(vf_from_vi(vi_add(vi_set1(bx - t.bx0), ldx)), vf_set1(0.5f));
       const vf z = vf_add(zrow, vf_mul(dz, fx));
       const vf old_z = load_block_f(rt.depth + at, stride);
       const vm pass = m_and(inside, m_gt_f(z, old_z));
@@ -602,17 +609,17 @@ struct LeaveNumber {
 };
 
 // Which deferred triangles leave their number (on spans) rather than their values (on blocks):
-// those of more than kNumberArea pixels, or beyond the block path's kSmallExtent. A pixel of a
-// triangle that leaves values costs a few masked stores; one that leaves its number costs, when
-// shaded, a share of a look-up of the triangle's planes for each row group it has pixels in, which
-// only large triangles make small. Interleaved runs against leaving values up to 32 pixels' extent
+// those of more than kNumberArea pixels, or beyond the block path's kSmallExtent, or in a tile that
+// is not whole blocks (at the frame's edge). A pixel of a triangle that leaves values costs a few
+// masked stores; one that leaves its number costs, when shaded, a share of a look-up of the
+// triangle's planes for each row group it has pixels in, which only large triangles make small. Interleaved runs against leaving values up to 32 pixels' extent
 // (one thread): FillrateShaded/avx2/px:500 11.0 -> 8.4 ms, avx512 7.6 -> 6.2, spot-1080p and
 // quads-64 unchanged; a limit of 128 pixels cost spot-1080p 5-8%.
 constexpr int64_t kNumberArea = 256;
 
 // When it does not, area2 is small_area2(t), for walk_blocks.
-static inline __attribute__((always_inline)) bool leaves_number(const ScreenTriangle& t, bool full_tile, int32_t& area2) {
-  if (full_tile || !takes_blocks(t, false, kSmallExtent)) return true;
+static inline __attribute__((always_inline)) bool leaves_number(const ScreenTriangle& t, const TileRect& rect, bool full_tile, int32_t& area2) {
+  if (!takes_blocks(t, rect, full_tile, kSmallExtent)) return true;
   area2 = small_area2(t);
   return (area2 < 0 ? -area2 : area2) > 2 * kNumberArea * kSubpixelOne * kSubpixelOne;
 }
@@ -714,7 +721,7 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
   if constexpr (kDefers<Mode, Tex>) {
     if (d) {
       int32_t area2 = 0;
-      if (leaves_number(t, full_tile, area2)) {
+      if (leaves_number(t, rect, full_tile, area2)) {
         if (d->count == kDeferredTriangles) shade_deferred<Mode, Tex, Perspective, PointLights>(ds, rt, rect, *d);
         d->triangles[d->count] = &t;
         LeaveNumber out{*d, rect, vi_set1(static_cast<int32_t>(d->count + kFirstNumber))};
@@ -728,7 +735,7 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
     }
   }
   ShadeNow<Mode, Tex, Perspective, PointLights> out(ds, t, rt);
-  if (takes_blocks(t, full_tile, kSmallExtentFor<Mode, Tex>)) walk_blocks(t, small_area2(t), rt, rect, counters, out);
+  if (takes_blocks(t, rect, full_tile, kSmallExtentFor<Mode, Tex>)) walk_blocks(t, small_area2(t), rt, rect, counters, out);
   else walk_spans(t, rt, rect, full_tile, counters, out);
 }
 
