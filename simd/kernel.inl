@@ -18,22 +18,23 @@ constexpr float kInv255 = 1.0f / 255.0f;
 // How many bin entries ahead the tile loop prefetches triangles (a few hundred cycles of work each).
 constexpr uint32_t kPrefetchAhead = 16;
 
-// Triangles whose other vertices lie within 64 pixels (2^14 fixed-point units) of v0 in x and below
-// it in y take the block path, with 32-bit edge functions. Then |a| = |dy| <= 2^14 and
-// |b| = |dx| <= 2^15, and every pixel centre evaluated (the bbox, widened by at most 15 pixels to
-// whole lane groups) is within 2^15 + 2^12 + 2^8 of a vertex in x and 2^14 + 2^8 in y: each product
-// stays below 2^29.3 and every edge value (and every partial sum formed on the way to it) below
-// 2^30.2 in magnitude.
-constexpr int32_t kSmallExtent = 64 * kSubpixelOne;
+// Triangles whose other vertices lie within 64 pixels (2^14 fixed-point units, kNearExtent) of v0
+// in x and below it in y (setup's kTriNear) take the block path, with 32-bit edge functions. Then
+// |a| = |dy| <= 2^14 and |b| = |dx| <= 2^15, and every pixel centre evaluated (the bbox, widened by
+// at most 15 pixels to whole lane groups) is within 2^15 + 2^12 + 2^8 of a vertex in x and 2^14 +
+// 2^8 in y: each product stays below 2^29.3 and every edge value (and every partial sum formed on
+// the way to it) below 2^30.2 in magnitude.
+static_assert(kNearExtent == 64 * kSubpixelOne);
 
 // Where a pixel costs almost nothing (unlit, untextured), visiting every block of the box (a right
 // triangle leaves half of them empty) costs more than the span walk from much smaller sizes on:
-// there the block path ends at 8 pixels. Measured on the Fillrate sweep (unlit), 64 -> 8 pixels:
-// 500-pixel triangles 6.21 -> 3.65 ms per frame (AVX2; SSE4.1 13.8 -> 5.96, AVX-512 4.52 -> 3.16).
+// there the block path ends at 8 pixels (kTriNearTight). Measured on the Fillrate sweep (unlit),
+// 64 -> 8 pixels: 500-pixel triangles 6.21 -> 3.65 ms per frame (AVX2; SSE4.1 13.8 -> 5.96,
+// AVX-512 4.52 -> 3.16).
 // Shaded and textured triangles keep 64: their blocks fill lanes better than spans do, and the
 // 8-pixel limit took spot-1080p (Phong, textured) from 1.39 to 1.91 ms on one thread.
 template <ShadingMode Mode, TexFilter Tex>
-constexpr int32_t kSmallExtentFor = Mode == ShadingMode::Unlit && Tex == TexFilter::None ? 8 * kSubpixelOne : kSmallExtent;
+constexpr uint8_t kBlockSizeFor = Mode == ShadingMode::Unlit && Tex == TexFilter::None ? kTriNearTight : kTriNear;
 
 static inline int imin(int a, int b) { return a < b ? a : b; }
 static inline int imax(int a, int b) { return a > b ? a : b; }
@@ -207,24 +208,16 @@ static inline bool tile_of_whole_blocks(const TileRect& rect) {
   return ((rect.x1 & (kBlockW - 1)) | (rect.y1 & (kBlockH - 1))) == 0;
 }
 
-// Whether triangle t takes the block path: its other vertices lie within `ext` fixed-point units of
-// v0 (ext at most kSmallExtent), it does not cover the whole tile, and the tile is whole blocks.
-static inline bool takes_blocks(const ScreenTriangle& t, const TileRect& rect, bool full_tile, int32_t ext) {
-  return !full_tile && tile_of_whole_blocks(rect) && t.x[0] - ext <= t.x[1] && t.x[1] <= t.x[0] + ext &&
-         t.x[0] - ext <= t.x[2] && t.x[2] <= t.x[0] + ext && t.y[1] - t.y[0] <= ext && t.y[2] - t.y[0] <= ext;
-}
-
-// Twice the signed area of a triangle that takes_blocks(): (v1 - v0) x (v2 - v0), below 2^30 in
-// magnitude there (see SmallEdges). Formed once a triangle and given to the block walk, which
-// takes its edges' orientation from it (and the deferred draws their choice of sink).
-static inline int32_t small_area2(const ScreenTriangle& t) {
-  return (t.x[1] - t.x[0]) * (t.y[2] - t.y[0]) - (t.x[2] - t.x[0]) * (t.y[1] - t.y[0]);
+// Whether triangle t takes the block path: setup found it `size` (kTriNear or kTriNearTight), it
+// does not cover the whole tile, and the tile is whole blocks.
+static inline bool takes_blocks(const ScreenTriangle& t, const TileRect& rect, bool full_tile, uint8_t size) {
+  return !full_tile && (t.flags & size) != 0 && tile_of_whole_blocks(rect);
 }
 
 // make_edge_functions() for a triangle that takes_blocks(), in 32-bit integers and relative to the
 // centre of its box's first pixel (bx0, by0), edge i in lane i (lane 3 is 0): edge i at that
 // centre (c0), and its steps per pixel in x and y. a * X + b * Y + c = a * (X - x_i) + b * (Y - y_i)
-// - bias with c = -a * x_i - b * y_i - bias, so these are the same integers. Within kSmallExtent
+// - bias with c = -a * x_i - b * y_i - bias, so these are the same integers. Within kNearExtent
 // every difference here is below 2^15 + 2^8 (the box's first centre lies within a pixel of the
 // vertices' range) and every product below 2^29.1, and twice the area below 2^30.
 // (One edge per lane: the three edges' setup and their values at each block are a few vector
@@ -232,13 +225,13 @@ static inline int32_t small_area2(const ScreenTriangle& t) {
 struct SmallEdges {
   __m128i c0, step_x, step_y;
 };
-static inline __attribute__((always_inline)) SmallEdges small_edge_functions(const ScreenTriangle& t, int32_t area2) {
+static inline __attribute__((always_inline)) SmallEdges small_edge_functions(const ScreenTriangle& t) {
   const __m128i x = _mm_setr_epi32(t.x[0], t.x[1], t.x[2], 0), y = _mm_setr_epi32(t.y[0], t.y[1], t.y[2], 0);
   // Edge i runs from vertex i to vertex j = i + 1 (mod 3).
   const __m128i dx = _mm_sub_epi32(_mm_shuffle_epi32(x, _MM_SHUFFLE(3, 0, 2, 1)), x);
   const __m128i dy = _mm_sub_epi32(_mm_shuffle_epi32(y, _MM_SHUFFLE(3, 0, 2, 1)), y);
-  // s makes the interior positive: a = -s * dy, b = s * dx.
-  const int32_t s = area2 > 0 ? 1 : -1;
+  // s makes the interior positive: a = -s * dy, b = s * dx, s the sign of the area (setup's).
+  const int32_t s = (t.flags & kTriPositiveArea) != 0 ? 1 : -1;
   const __m128i a = _mm_sign_epi32(dy, _mm_set1_epi32(-s)), b = _mm_sign_epi32(dx, _mm_set1_epi32(s));
   // Top-left edges (dy != 0 ? a > 0 : b > 0) keep the centres on them; any other edge has bias 1.
   const __m128i zero = _mm_setzero_si128();
@@ -293,7 +286,7 @@ static inline bool box_in_tile(const ScreenTriangle& t, const TileRect& rect, Ti
 }
 
 template <class Out>
-void walk_blocks(const ScreenTriangle& t, int32_t area2, const RasterTarget& rt, const TileRect& rect, RasterCounters& counters,
+void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect& rect, RasterCounters& counters,
                  Out& out) {
   TileBox box;
   if (!box_in_tile(t, rect, box)) return;
@@ -303,9 +296,9 @@ void walk_blocks(const ScreenTriangle& t, int32_t area2, const RasterTarget& rt,
   // Small triangles: blocks of kBlockW x kBlockH pixels (4 x 4 with 16 lanes), so a triangle of a
   // few pixels fills lanes instead of leaving most of a 16-pixel row group empty. Coverage per
   // lane from the exact edge functions (top-left rule folded in) in 32-bit integers: relative to
-  // the centre of pixel (bx0, by0) every term stays below 2^30, see kSmallExtent. The same pixel
+  // the centre of pixel (bx0, by0) every term stays below 2^30, see kNearExtent. The same pixel
   // set as the scanline walk (tests compare them), without its divisions.
-  const SmallEdges e = small_edge_functions(t, area2);
+  const SmallEdges e = small_edge_functions(t);
   const vi ldx = block_lane_dx(), ldy = block_lane_dy();
   const vi lane_e0 = lane_offsets<0>(e, ldx, ldy), lane_e1 = lane_offsets<1>(e, ldx, ldy), lane_e2 = lane_offsets<2>(e, ldx, ldy);
   const std::ptrdiff_t stride = rt.stride;
@@ -320,7 +313,7 @@ void walk_blocks(const ScreenTriangle& t, int32_t area2, const RasterTarget& rt,
   const int first_bx = block_start<kBlockW>(x_lo, x_hi, rect.x1);
   const int first_by = block_start<kBlockH>(y_begin, y_end, rect.y1);
   // The edges at each block's first pixel, stepped from block to block (exact: integers, and every
-  // block stepped to lies within the widened box of kSmallExtent).
+  // block stepped to lies within the widened box of kNearExtent).
   const __m128i block_step_x = _mm_mullo_epi32(e.step_x, _mm_set1_epi32(kBlockW));
   const __m128i block_step_y = _mm_mullo_epi32(e.step_y, _mm_set1_epi32(kBlockH));
   __m128i row_edges = _mm_add_epi32(_mm_add_epi32(e.c0, _mm_mullo_epi32(e.step_x, _mm_set1_epi32(first_bx - t.bx0))),
@@ -609,19 +602,15 @@ struct LeaveNumber {
 };
 
 // Which deferred triangles leave their number (on spans) rather than their values (on blocks):
-// those of more than kNumberArea pixels, or beyond the block path's kSmallExtent, or in a tile that
-// is not whole blocks (at the frame's edge). A pixel of a triangle that leaves values costs a few
-// masked stores; one that leaves its number costs, when shaded, a share of a look-up of the
-// triangle's planes for each row group it has pixels in, which only large triangles make small. Interleaved runs against leaving values up to 32 pixels' extent
-// (one thread): FillrateShaded/avx2/px:500 11.0 -> 8.4 ms, avx512 7.6 -> 6.2, spot-1080p and
-// quads-64 unchanged; a limit of 128 pixels cost spot-1080p 5-8%.
-constexpr int64_t kNumberArea = 256;
-
-// When it does not, area2 is small_area2(t), for walk_blocks.
-static inline __attribute__((always_inline)) bool leaves_number(const ScreenTriangle& t, const TileRect& rect, bool full_tile, int32_t& area2) {
-  if (!takes_blocks(t, rect, full_tile, kSmallExtent)) return true;
-  area2 = small_area2(t);
-  return (area2 < 0 ? -area2 : area2) > 2 * kNumberArea * kSubpixelOne * kSubpixelOne;
+// those of more than kFewPixels (256) pixels (setup's kTriFewPixels), or beyond the block path's
+// kNearExtent, or in a tile that is not whole blocks (at the frame's edge). A pixel of a triangle
+// that leaves values costs a few masked stores; one that leaves its number costs, when shaded, a
+// share of a look-up of the triangle's planes for each row group it has pixels in, which only large
+// triangles make small. Interleaved runs against leaving values up to 32 pixels' extent (one
+// thread): FillrateShaded/avx2/px:500 11.0 -> 8.4 ms, avx512 7.6 -> 6.2, spot-1080p and quads-64
+// unchanged; a limit of 128 pixels cost spot-1080p 5-8%.
+static inline bool leaves_number(const ScreenTriangle& t, const TileRect& rect, bool full_tile) {
+  return !takes_blocks(t, rect, full_tile, kTriNear) || (t.flags & kTriFewPixels) == 0;
 }
 
 // shade_deferred's pass over the tile; Clearing: the tile's colour has not been written since its
@@ -720,8 +709,7 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
                    bool full_tile, RasterCounters& counters, DeferredTile* d) {
   if constexpr (kDefers<Mode, Tex>) {
     if (d) {
-      int32_t area2 = 0;
-      if (leaves_number(t, rect, full_tile, area2)) {
+      if (leaves_number(t, rect, full_tile)) {
         if (d->count == kDeferredTriangles) shade_deferred<Mode, Tex, Perspective, PointLights>(ds, rt, rect, *d);
         d->triangles[d->count] = &t;
         LeaveNumber out{*d, rect, vi_set1(static_cast<int32_t>(d->count + kFirstNumber))};
@@ -729,13 +717,13 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
         walk_spans(t, rt, rect, full_tile, counters, out);
       } else {
         LeaveValues<Mode, Tex, Perspective, PointLights> out(ds, t, *d, rect);
-        walk_blocks(t, area2, rt, rect, counters, out);
+        walk_blocks(t, rt, rect, counters, out);
       }
       return;
     }
   }
   ShadeNow<Mode, Tex, Perspective, PointLights> out(ds, t, rt);
-  if (takes_blocks(t, rect, full_tile, kSmallExtentFor<Mode, Tex>)) walk_blocks(t, small_area2(t), rt, rect, counters, out);
+  if (takes_blocks(t, rect, full_tile, kBlockSizeFor<Mode, Tex>)) walk_blocks(t, rt, rect, counters, out);
   else walk_spans(t, rt, rect, full_tile, counters, out);
 }
 

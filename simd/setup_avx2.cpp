@@ -178,6 +178,20 @@ unsigned setup_quad(const SetupQuadSource& src, const SetupQuad& q, std::byte* o
   __m128 depth_c, depth_dx, depth_dy;
   solve(_mm256_cvtps_pd(r[0][2]), _mm256_cvtps_pd(r[1][2]), _mm256_cvtps_pd(r[2][2]), depth_c, depth_dx, depth_dy);
 
+  // The size flags, as triangle_size_flags: how far v1 and v2 reach from v0 (the topmost), and the
+  // area in 32 bits, which is only read where they are near, and there is below 2^30.
+  const __m128i reach = _mm_max_epi32(_mm_max_epi32(_mm_sub_epi32(max_x, x0), _mm_sub_epi32(x0, min_x)), _mm_sub_epi32(max_y, y0));
+  const __m128i area2 = _mm_sub_epi32(_mm_mullo_epi32(_mm_sub_epi32(x1, x0), _mm_sub_epi32(y2, y0)),
+                                      _mm_mullo_epi32(_mm_sub_epi32(x2, x0), _mm_sub_epi32(y1, y0)));
+  auto flag_if = [](__m128i m, int flag) { return _mm_and_si128(m, _mm_set1_epi32(flag)); };
+  const __m128i size_flags = _mm_and_si128(
+      _mm_cmpgt_epi32(_mm_set1_epi32(kNearExtent + 1), reach),
+      _mm_or_si128(_mm_or_si128(_mm_set1_epi32(kTriNear), flag_if(_mm_cmpgt_epi32(_mm_set1_epi32(kNearTightExtent + 1), reach), kTriNearTight)),
+                   _mm_or_si128(flag_if(_mm_cmpgt_epi32(_mm_set1_epi32(static_cast<int32_t>(2 * kFewPixels * kSubpixelOne * kSubpixelOne) + 1),
+                                                        _mm_abs_epi32(area2)),
+                                        kTriFewPixels),
+                                flag_if(_mm_cmpgt_epi32(area2, zero), kTriPositiveArea))));
+
   // The headers as three rows of four 32-bit values per lane: x0 x1 x2 y0 | y1 y2 (bx0, by0)
   // (bx1, by1) | (draw, plane count, flags) and the depth plane.
   const __m128i low16 = _mm_set1_epi32(0xffff);
@@ -186,7 +200,8 @@ unsigned setup_quad(const SetupQuadSource& src, const SetupQuad& q, std::byte* o
   __m128 g0 = as_f(y1), g1 = as_f(y2), g2 = as_f(_mm_or_si128(_mm_and_si128(bx0, low16), _mm_slli_epi32(by0, 16)));
   __m128 g3 = as_f(_mm_or_si128(_mm_and_si128(bx1, low16), _mm_slli_epi32(by1, 16)));
   _MM_TRANSPOSE4_PS(g0, g1, g2, g3);
-  const __m128i meta = _mm_or_si128(_mm_load_si128(reinterpret_cast<const __m128i*>(q.draw)), _mm_set1_epi32(src.var_count << 16));
+  const __m128i meta = _mm_or_si128(_mm_or_si128(_mm_load_si128(reinterpret_cast<const __m128i*>(q.draw)), _mm_set1_epi32(src.var_count << 16)),
+                                     _mm_slli_epi32(size_flags, 24));
   __m128 d0 = as_f(meta), d1 = depth_c, d2 = depth_dx, d3 = depth_dy;
   _MM_TRANSPOSE4_PS(d0, d1, d2, d3);
   const __m128 rows[3][kQuadLanes] = {{h0, h1, h2, h3}, {g0, g1, g2, g3}, {d0, d1, d2, d3}};

@@ -295,6 +295,17 @@ TEST(FrontEndSetup, SmallBoxEmptyExactlyWhenNoCentreIsCovered) {
   EXPECT_GT(kept_small, 20000);
 }
 
+// The size flags (screen_triangle.h), spelled out in 64 bits from a header setup wrote (v0 its topmost vertex).
+uint8_t spelled_out_size_flags(const ScreenTriangle& t) {
+  int64_t reach = 0;
+  for (int i = 1; i < 3; ++i) reach = std::max({reach, std::abs(int64_t{t.x[i]} - t.x[0]), int64_t{t.y[i]} - t.y[0]});
+  if (reach > 64 * kSubpixelOne) return 0;
+  const int64_t area2 = (int64_t{t.x[1]} - t.x[0]) * (int64_t{t.y[2]} - t.y[0]) - (int64_t{t.x[2]} - t.x[0]) * (int64_t{t.y[1]} - t.y[0]);
+  const int64_t few = 2 * 256 * kSubpixelOne * kSubpixelOne;  // twice 256 pixels
+  return static_cast<uint8_t>(kTriNear | (reach <= 8 * kSubpixelOne ? kTriNearTight : 0) | (std::abs(area2) <= few ? kTriFewPixels : 0) |
+                              (area2 > 0 ? kTriPositiveArea : 0));
+}
+
 // The avx2 and avx512 backends set up four triangles at a time (setup_quad.h); the scalar backend's
 // setup_triangle is the definition. For every lane: kept exactly when setup_triangle keeps the
 // triangle, and then the same bytes (header and planes). Tiny triangles (the probe in 32 bits),
@@ -309,6 +320,7 @@ TEST(FrontEndSetup, FourAtATimeMatchesSetupTriangleByteForByte) {
       mid(-40 * kSubpixelOne, 40 * kSubpixelOne), far(-20000 * kSubpixelOne, 20000 * kSubpixelOne);
   std::uniform_real_distribution<float> val(-4.0f, 4.0f), w(0.01f, 10.0f);
   int checked = 0, dropped_box = 0, dropped_near = 0, dropped_far = 0;
+  int sizes[16] = {};  // kept triangles by their size flags
   for (int round = 0; round < 24; ++round) {
     const int var_count = round % (kMaxAttributePlanes + 1);  // 0 to 11
     const bool perspective = round % 3 != 2;
@@ -398,6 +410,9 @@ TEST(FrontEndSetup, FourAtATimeMatchesSetupTriangleByteForByte) {
         }
         ASSERT_EQ(std::memcmp(at, one, compared), 0) << "round " << round << ", quad " << n << ", lane " << l << ", "
                                                      << var_count << " varyings";
+        const ScreenTriangle& kept_t = *reinterpret_cast<const ScreenTriangle*>(one);
+        ASSERT_EQ(kept_t.flags, spelled_out_size_flags(kept_t)) << "round " << round << ", quad " << n << ", lane " << l;
+        ++sizes[kept_t.flags & 15];
         at += bytes;
         ++checked;
       }
@@ -407,6 +422,12 @@ TEST(FrontEndSetup, FourAtATimeMatchesSetupTriangleByteForByte) {
   EXPECT_GT(dropped_box, 2000);
   EXPECT_GT(dropped_near, 2000);
   EXPECT_GT(dropped_far, 200);
+  // Every kind of size seen: far; near, few pixels, either sign, within 8 pixels or not; near with
+  // more pixels.
+  EXPECT_GT(sizes[0], 1000);
+  for (const int f : {kTriNear | kTriFewPixels, kTriNear | kTriFewPixels | kTriPositiveArea, kTriNear | kTriNearTight | kTriFewPixels,
+                      kTriNear | kTriNearTight | kTriFewPixels | kTriPositiveArea, int{kTriNear}, kTriNear | kTriPositiveArea})
+    EXPECT_GT(sizes[f], 100) << "flags " << f;
   std::printf("four at a time: %d kept, %d dropped (%d empty boxes, %d probed near, %d probed far)\n", checked,
               dropped_box + dropped_near + dropped_far, dropped_box, dropped_near, dropped_far);
 }

@@ -21,7 +21,7 @@ struct alignas(16) ScreenTriangle {
   int16_t bx0, by0, bx1, by1;    // pixels whose centres may be covered, clamped to the frame, [0, 1)
   uint16_t draw;                 // index of the DrawState this triangle uses
   uint8_t plane_count;           // attribute planes that follow this header
-  uint8_t flags;                 // reserved
+  uint8_t flags;                 // the kTri* size flags below, set by setup
   Plane depth;                   // 1/w (perspective) or 1 - z01 (orthographic); larger is closer
   // followed by plane_count Planes (layout in DrawState)
 
@@ -29,6 +29,20 @@ struct alignas(16) ScreenTriangle {
   Plane* planes() { return reinterpret_cast<Plane*>(this + 1); }
 };
 static_assert(sizeof(ScreenTriangle) == 48);
+
+// ScreenTriangle::flags, the size flags: where v1 and v2 lie from v0 (the topmost vertex), by which
+// the SIMD raster chooses how to walk a triangle (simd/kernel.inl; the scalar reference ignores
+// them). Setup finds them once a triangle (setup_triangle, and the four-lane setup_quad, which must
+// agree), instead of every tile a triangle is drawn in finding them again (about 40 instructions
+// each time).
+// kTriNear: v1 and v2 lie within kNearExtent fixed-point units (64 pixels) of v0 in x and at most
+// that far below it, so the edge functions over its box fit 32 bits (the block walk's SmallEdges).
+inline constexpr uint8_t kTriNear = 1;
+inline constexpr uint8_t kTriNearTight = 2;     // the same within kNearTightExtent (8 pixels)
+inline constexpr uint8_t kTriFewPixels = 4;     // kTriNear, and an area of at most kFewPixels pixels
+inline constexpr uint8_t kTriPositiveArea = 8;  // kTriNear, and signed_area2 > 0 (clockwise in the image)
+inline constexpr int32_t kNearExtent = 64 * 256, kNearTightExtent = 8 * 256;  // (256: kSubpixelOne)
+inline constexpr int64_t kFewPixels = 256;
 
 // Bytes one triangle with `plane_count` attribute planes occupies in an arena (16-byte granules).
 inline constexpr uint32_t screen_triangle_bytes(int plane_count) {

@@ -117,7 +117,7 @@ SetupResult setup_triangle(const SetupInput& in, const SetupParams& p, ScreenTri
   t.by1 = static_cast<int16_t>(by1);
   t.draw = p.draw;
   t.plane_count = static_cast<uint8_t>(p.varying_count + (p.constant ? 1 : 0));
-  t.flags = 0;
+  t.flags = triangle_size_flags(std::max({max_x - v0.x, v0.x - min_x, max_y - v0.y}), area2);
   const int centres = (bx1 - bx0) * (by1 - by0);
   if (centres <= kProbedCentres && !covers_a_centre(t, bx1 - bx0, centres)) return SetupResult::Empty;
 
