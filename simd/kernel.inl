@@ -544,7 +544,7 @@ struct DeferredTile {
   uint32_t clear_color;
 };
 constexpr uint32_t kValuesLeft = 1, kFirstNumber = 2;
-constexpr std::size_t kDeferredPlane = kDeferredPixels;  // floats per value plane
+constexpr std::size_t kDeferredPlane = kDeferredPlaneFloats;  // floats from a value plane to the next
 
 static inline std::size_t tile_offset(const TileRect& rect, int x, int y) {
   return static_cast<std::size_t>(y - rect.y0) * kDeferredTile + static_cast<std::size_t>(x - rect.x0);
@@ -803,8 +803,8 @@ void raster_tile(const TileWork& work, RasterCounters& counters) {
   DeferredTile deferred_tile{};
   if (can_defer) {
     deferred_tile.words = reinterpret_cast<uint32_t*>(work.scratch);
-    deferred_tile.values = reinterpret_cast<float*>(work.scratch + kDeferredWordBytes);
-    deferred_tile.triangles = reinterpret_cast<const ScreenTriangle**>(work.scratch + kDeferredWordBytes + kDeferredValueBytes);
+    deferred_tile.values = reinterpret_cast<float*>(work.scratch + kDeferredValueOffset);
+    deferred_tile.triangles = reinterpret_cast<const ScreenTriangle**>(work.scratch + kDeferredValueOffset + kDeferredValueBytes);
     deferred_tile.clear_color = work.clear_color;
   }
   // Where draws may defer, the colour clear is put off: the first shading pass writes the clear

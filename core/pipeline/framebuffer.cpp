@@ -18,6 +18,13 @@ void Framebuffer::resize(int width, int height) {
   width_ = width;
   height_ = height;
   stride_ = (width + kRowAlignPixels - 1) / kRowAlignPixels * kRowAlignPixels;
+  // An odd number of 64-byte lines from row to row, so the rows of a tile fall in every set of a
+  // cache instead of a few: 1920 pixels (7,680 bytes, 120 lines) puts 64 rows in 32 of an L1's 64
+  // sets and 1024 pixels in 4, and a tile's depth rows and deferred words then no longer fit
+  // together. (callgrind's cache model, 32 KiB 8-way L1: quads-64's raster, avx2, 13.6M -> 6.4M
+  // L1 read misses with 1936. Timed side by side, one thread, both orders: Stage/raster/bunny and
+  // sphere 2-4% faster on avx2 and avx512, the frames unchanged to 3% faster.)
+  if ((stride_ / kRowAlignPixels) % 2 == 0) stride_ += kRowAlignPixels;
   const int rows = (height + kRowGroupRows - 1) / kRowGroupRows * kRowGroupRows;
   std::size_t n = static_cast<std::size_t>(stride_) * rows;
   color_.resize(n);

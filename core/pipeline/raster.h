@@ -46,8 +46,13 @@ inline constexpr int kDeferredTile = 64, kDeferredValues = 8;
 inline constexpr uint32_t kDeferredTriangles = 4096;
 inline constexpr std::size_t kDeferredPixels = static_cast<std::size_t>(kDeferredTile) * kDeferredTile;
 inline constexpr std::size_t kDeferredWordBytes = kDeferredPixels * sizeof(uint32_t);
-inline constexpr std::size_t kDeferredValueBytes = kDeferredPixels * kDeferredValues * sizeof(float);
-inline constexpr std::size_t kTileScratchBytes = kDeferredWordBytes + kDeferredValueBytes + kDeferredTriangles * sizeof(void*);
+// The value planes start a cache line after the words and lie a plane and a line apart, so that a
+// pixel's word and values fall in different sets of the L1 cache (16 KiB apart, all of them would
+// share the same set of 8 ways with the pixel's depth and colour).
+inline constexpr std::size_t kDeferredValueOffset = kDeferredWordBytes + 64;
+inline constexpr std::size_t kDeferredPlaneFloats = kDeferredPixels + 16;
+inline constexpr std::size_t kDeferredValueBytes = kDeferredPlaneFloats * kDeferredValues * sizeof(float);
+inline constexpr std::size_t kTileScratchBytes = kDeferredValueOffset + kDeferredValueBytes + kDeferredTriangles * sizeof(void*);
 
 struct TileWork {
   RasterTarget target;
