@@ -30,11 +30,11 @@ static_assert(kNearExtent == 64 * kSubpixelOne);
 // triangle leaves half of them empty) costs more than the span walk from much smaller sizes on:
 // there the block path ends at 8 pixels (kTriNearTight). Measured on the Fillrate sweep (unlit),
 // 64 -> 8 pixels: 500-pixel triangles 6.21 -> 3.65 ms per frame (AVX2; SSE4.1 13.8 -> 5.96,
-// AVX-512 4.52 -> 3.16).
-// Shaded and textured triangles keep 64: their blocks fill lanes better than spans do, and the
-// 8-pixel limit took spot-1080p (Phong, textured) from 1.39 to 1.91 ms on one thread.
+// AVX-512 4.52 -> 3.16). Shaded and textured triangles keep 64: their blocks fill lanes better than
+// spans do, and the 8-pixel limit took spot-1080p (Phong, textured) from 1.39 to 1.91 ms on one
+// thread. kBlockPathSize: the size flag a triangle of such a draw needs for the block path.
 template <ShadingMode Mode, TexFilter Tex>
-constexpr uint8_t kBlockSizeFor = Mode == ShadingMode::Unlit && Tex == TexFilter::None ? kTriNearTight : kTriNear;
+constexpr uint8_t kBlockPathSize = Mode == ShadingMode::Unlit && Tex == TexFilter::None ? kTriNearTight : kTriNear;
 
 static inline int imin(int a, int b) { return a < b ? a : b; }
 static inline int imax(int a, int b) { return a > b ? a : b; }
@@ -723,7 +723,7 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
     }
   }
   ShadeNow<Mode, Tex, Perspective, PointLights> out(ds, t, rt);
-  if (takes_blocks(t, rect, full_tile, kBlockSizeFor<Mode, Tex>)) walk_blocks(t, rt, rect, counters, out);
+  if (takes_blocks(t, rect, full_tile, kBlockPathSize<Mode, Tex>)) walk_blocks(t, rt, rect, counters, out);
   else walk_spans(t, rt, rect, full_tile, counters, out);
 }
 
