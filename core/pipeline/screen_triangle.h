@@ -3,6 +3,8 @@
 // raster stage reads: snapped vertices, the pixel bounding box and the attribute planes.
 #include <cstdint>
 
+#include "pipeline/fixed_point.h"
+
 namespace tr {
 
 // An attribute plane over the triangle's pixels. At pixel (x, y), with (ox, oy) the triangle's
@@ -41,8 +43,9 @@ inline constexpr uint8_t kTriNear = 1;
 inline constexpr uint8_t kTriNearTight = 2;     // the same within kNearTightExtent (8 pixels)
 inline constexpr uint8_t kTriFewPixels = 4;     // kTriNear, and an area of at most kFewPixels pixels
 inline constexpr uint8_t kTriPositiveArea = 8;  // kTriNear, and signed_area2 > 0 (clockwise in the image)
-inline constexpr int32_t kNearExtent = 64 * 256, kNearTightExtent = 8 * 256;  // (256: kSubpixelOne)
+inline constexpr int32_t kNearExtent = 64 * kSubpixelOne, kNearTightExtent = 8 * kSubpixelOne;
 inline constexpr int64_t kFewPixels = 256;
+inline constexpr int64_t kFewPixelsArea2 = 2 * kFewPixels * kSubpixelOne * kSubpixelOne;  // as signed_area2 measures it
 
 // Bytes one triangle with `plane_count` attribute planes occupies in an arena (16-byte granules).
 inline constexpr uint32_t screen_triangle_bytes(int plane_count) {
