@@ -4,8 +4,9 @@
 //                                         (counters vertex_ms, primitive_ms, raster_ms: FrameStats::stages)
 //   Fillrate/<backend>/px:<area>          raster only, right triangles of that many pixels, unlit
 //   FillrateShaded/<backend>/px:<area>    the same, textured and Phong-lit
-//   Stage/vertex/<model>/<sse2|avx2>, Stage/setup_bin/<model>[/band:0of2][/quad] (quad: four triangles at a
-//                                         time, the avx2 and avx512 backends' setup), Stage/raster/<model>/<backend>
+//   Stage/vertex/<model>/<sse2|avx2>, Stage/setup_bin/<model>[/band:0of2][/quad[:avx512]] (quad: four
+//                                         triangles at a time, the avx2 backend's setup; quad:avx512 the
+//                                         avx512 backend's build of it), Stage/raster/<model>/<backend>
 //   Present/spot-console/...              ConsolePresenter::encode on rendered frames
 // Models and textures are loaded once (a static SceneBuilder) outside every timed region.
 #include <benchmark/benchmark.h>
@@ -332,7 +333,8 @@ void stage_vertex(benchmark::State& state, std::string scene_name, Backend loops
 // the first share (slice) of the triangles, then setup and binning of what every share listed for
 // band 0 (the other shares' lists, made by the other workers, are made once beforehand).
 // quad: four triangles at a time (the avx2 and avx512 backends' setup) instead of one.
-void stage_setup_bin(benchmark::State& state, std::string scene_name, int bands, bool quad) {
+// setup: Backend::Scalar for one triangle at a time, else the four-lane setup of that backend.
+void stage_setup_bin(benchmark::State& state, std::string scene_name, int bands, Backend setup) {
   StageSetup& s = stage(scene_name);
   const Mesh& mesh = s.model->mesh;
   const std::size_t tris = mesh.triangle_count(), n = static_cast<std::size_t>(bands);
@@ -341,11 +343,11 @@ void stage_setup_bin(benchmark::State& state, std::string scene_name, int bands,
   FrameStats fs;
   PrimitiveStageParams params = s.primitive;
   params.band = TileBand{0, bands};
-  params.setup_quad = quad ? backend_setup_quad(Backend::Avx2) : nullptr;
-  if (quad && !backend_supported(Backend::Avx2)) {
-    state.SkipWithError("this CPU has no AVX2");
+  if (!backend_supported(setup)) {
+    state.SkipWithError((std::string("this CPU has no ") + backend_name(setup)).c_str());
     return;
   }
+  params.setup_quad = backend_setup_quad(setup);
   std::vector<std::vector<uint32_t>> lists(n * n);  // lists[share * n + band]
   for (std::size_t share = 1; share < n; ++share) {
     cull_for_bands(params, tris * share / n, tris * (share + 1) / n, &lists[share * n], fs);
@@ -476,13 +478,13 @@ const bool registered = [] {
       benchmark::RegisterBenchmark(("Stage/vertex/" + model + "/avx2").c_str(), stage_vertex, std::string(scene), Backend::Avx2)
           ->Unit(benchmark::kMillisecond);
     }
-    for (bool quad : {false, true}) {
-      const std::string suffix = quad ? "/quad" : "";
-      benchmark::RegisterBenchmark(("Stage/setup_bin/" + model + suffix).c_str(), stage_setup_bin, std::string(scene), 1, quad)
+    for (Backend setup : {Backend::Scalar, Backend::Avx2, Backend::Avx512}) {
+      const std::string suffix = setup == Backend::Scalar ? "" : setup == Backend::Avx2 ? "/quad" : "/quad:avx512";
+      benchmark::RegisterBenchmark(("Stage/setup_bin/" + model + suffix).c_str(), stage_setup_bin, std::string(scene), 1, setup)
           ->Unit(benchmark::kMillisecond);
       if (model == "bunny") {  // banded on 2 threads (sphere-1m is not)
         benchmark::RegisterBenchmark(("Stage/setup_bin/" + model + "/band:0of2" + suffix).c_str(), stage_setup_bin,
-                                     std::string(scene), 2, quad)
+                                     std::string(scene), 2, setup)
             ->Unit(benchmark::kMillisecond);
       }
     }

@@ -64,8 +64,8 @@ VertexKernels backend_vertex_kernels(Backend b) {
 }
 
 SetupQuadFn backend_setup_quad(Backend b) {
-  // (As the vertex loops: the avx512 backend uses the AVX2 setup.)
-  if (b == Backend::Avx2 || b == Backend::Avx512) return avx2::setup_quad;
+  if (b == Backend::Avx512) return avx512::setup_quad;
+  if (b == Backend::Avx2) return avx2::setup_quad;
   return nullptr;
 }
 

@@ -1,6 +1,6 @@
 #pragma once
-// Entry points of the per-ISA kernels (simd/raster_<isa>.cpp, each compiling kernel.inl, and the
-// vertex loops of simd/vertex_avx2.cpp).
+// Entry points of the per-ISA kernels (simd/raster_<isa>.cpp, each compiling kernel.inl, the
+// vertex loops of simd/vertex_avx2.cpp and the setup of simd/setup_<isa>.cpp).
 #include "pipeline/raster.h"
 #include "pipeline/setup_quad.h"
 #include "pipeline/vertex_stage.h"
@@ -12,8 +12,12 @@ void raster_tile(const TileWork& work, RasterCounters& counters);
 // simd/vertex_avx2.cpp
 std::size_t vertex_positions(const Mesh& mesh, const VertexStageParams& p, std::size_t begin, std::size_t end, VertexBuffer& out);
 std::size_t vertex_normals(const Mesh& mesh, const VertexStageParams& p, std::size_t begin, std::size_t end, VertexBuffer& out);
-// simd/setup_avx2.cpp
+// simd/setup_avx2.cpp (setup_quad.inl)
 unsigned setup_quad(const SetupQuadSource& src, const SetupQuad& q, std::byte* out, uint32_t bytes);
 }  // namespace avx2
-namespace avx512 { void raster_tile(const TileWork& work, RasterCounters& counters); }
+namespace avx512 {
+void raster_tile(const TileWork& work, RasterCounters& counters);
+// simd/setup_avx512.cpp: the same setup as avx2::setup_quad, built for AVX-512
+unsigned setup_quad(const SetupQuadSource& src, const SetupQuad& q, std::byte* out, uint32_t bytes);
+}  // namespace avx512
 }  // namespace tr

@@ -23,6 +23,7 @@
 #include "pipeline/setup.h"
 #include "pipeline/setup_quad.h"
 #include "pipeline/vertex_stage.h"
+#include "test_util.h"
 
 namespace tr {
 namespace {
@@ -306,14 +307,17 @@ uint8_t spelled_out_size_flags(const ScreenTriangle& t) {
                               (area2 > 0 ? kTriPositiveArea : 0));
 }
 
-// The avx2 and avx512 backends set up four triangles at a time (setup_quad.h); the scalar backend's
-// setup_triangle is the definition. For every lane: kept exactly when setup_triangle keeps the
-// triangle, and then the same bytes (header and planes). Tiny triangles (the probe in 32 bits),
-// tiny boxes with a vertex far away (the probe on the header, in 64 bits), large ones, boxes
-// clamped at every edge of the frame, both projections and every varying count.
-TEST(FrontEndSetup, FourAtATimeMatchesSetupTriangleByteForByte) {
-  const SetupQuadFn quad_fn = backend_setup_quad(Backend::Avx2);
-  if (!backend_supported(Backend::Avx2) || quad_fn == nullptr) GTEST_SKIP() << "this CPU has no AVX2";
+// The avx2 and avx512 backends set up four triangles at a time (setup_quad.h, a build for each);
+// the scalar backend's setup_triangle is the definition. For every lane: kept exactly when
+// setup_triangle keeps the triangle, and then the same bytes (header and planes). Tiny triangles
+// (the probe in 32 bits), tiny boxes with a vertex far away (the probe on the header, in 64 bits),
+// large ones, boxes clamped at every edge of the frame, both projections and every varying count.
+class FrontEndSetupQuad : public ::testing::TestWithParam<Backend> {};
+
+TEST_P(FrontEndSetupQuad, FourAtATimeMatchesSetupTriangleByteForByte) {
+  if (!backend_supported(GetParam())) GTEST_SKIP() << "this CPU has no " << backend_name(GetParam());
+  const SetupQuadFn quad_fn = backend_setup_quad(GetParam());
+  ASSERT_NE(quad_fn, nullptr);
   std::mt19937 rng(4242);
   constexpr int kW = 200, kH = 120, kVertices = 3001;
   std::uniform_int_distribution<int32_t> anchor(-4 * kSubpixelOne, (kW + 4) * kSubpixelOne), near(-3 * kSubpixelOne, 3 * kSubpixelOne),
@@ -431,6 +435,8 @@ TEST(FrontEndSetup, FourAtATimeMatchesSetupTriangleByteForByte) {
   std::printf("four at a time: %d kept, %d dropped (%d empty boxes, %d probed near, %d probed far)\n", checked,
               dropped_box + dropped_near + dropped_far, dropped_box, dropped_near, dropped_far);
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, FrontEndSetupQuad, ::testing::Values(Backend::Avx2, Backend::Avx512), test::backend_param_name);
 
 }  // namespace
 }  // namespace tr

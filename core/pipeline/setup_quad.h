@@ -1,6 +1,6 @@
 #pragma once
-// Triangle setup four triangles at a time (simd/setup_avx2.cpp, chosen with the avx2 and avx512
-// backends: backend_setup_quad). For triangles that passed the primitive stage's early tests
+// Triangle setup four triangles at a time (simd/setup_quad.inl, built for the avx2 and for the
+// avx512 backend: backend_setup_quad). For triangles that passed the primitive stage's early tests
 // without clipping (so facing and area are settled), each lane gives exactly what setup_triangle
 // gives that triangle: the same rotation, box and probe, and the plane solve's double operations
 // in the same order per lane, so the same bits (the backend tests compare these backends'
