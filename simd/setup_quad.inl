@@ -57,23 +57,29 @@ void probe_small(__m128i x0, __m128i x1, __m128i x2, __m128i y0, __m128i y1, __m
     const __m128i top_left = _mm_blendv_epi8(_mm_cmpgt_epi32(a[i], zero), _mm_cmpgt_epi32(b[i], zero), _mm_cmpeq_epi32(dy, zero));
     bias[i] = _mm_andnot_si128(top_left, one);
   }
-  __m128i covered = zero;
+  // Edge i at the centres k = 0, 1, ... (column k % w, row k / w): exact at the first, then stepped
+  // one centre to the right, or back to the row's first and one down where the row ends (the same
+  // integers as evaluating each centre: 32-bit sums and products are exact modulo 2^32, and so are
+  // their differences).
+  const __m128i ox = _mm_add_epi32(_mm_slli_epi32(bx0, kSubpixelBits), _mm_set1_epi32(kSubpixelHalf));
+  const __m128i oy = _mm_add_epi32(_mm_slli_epi32(by0, kSubpixelBits), _mm_set1_epi32(kSubpixelHalf));
+  const __m128i w_less_one = _mm_sub_epi32(w, one);
+  __m128i e[3], right[3], next_row[3];
+  for (int i = 0; i < 3; ++i) {
+    e[i] = _mm_sub_epi32(_mm_add_epi32(_mm_mullo_epi32(a[i], _mm_sub_epi32(ox, xs[i])), _mm_mullo_epi32(b[i], _mm_sub_epi32(oy, ys[i]))), bias[i]);
+    right[i] = _mm_slli_epi32(a[i], kSubpixelBits);
+    next_row[i] = _mm_sub_epi32(_mm_slli_epi32(b[i], kSubpixelBits), _mm_mullo_epi32(w_less_one, right[i]));
+  }
+  __m128i covered = zero, col = zero;
   for (int k = 0; k < kProbedCentres; ++k) {
-    const __m128i kv = _mm_set1_epi32(k), k1 = _mm_set1_epi32(k + 1);
-    // k / w and k % w for k < 4: the row is the count of w, 2w, 3w at or below k.
-    const __m128i w2 = _mm_add_epi32(w, w), w3 = _mm_add_epi32(w2, w);
-    const __m128i row = _mm_sub_epi32(zero, _mm_add_epi32(_mm_add_epi32(_mm_cmpgt_epi32(k1, w), _mm_cmpgt_epi32(k1, w2)),
-                                                          _mm_cmpgt_epi32(k1, w3)));
-    const __m128i col = _mm_sub_epi32(kv, _mm_mullo_epi32(row, w));
-    const __m128i px = _mm_add_epi32(_mm_slli_epi32(_mm_add_epi32(bx0, col), kSubpixelBits), _mm_set1_epi32(kSubpixelHalf));
-    const __m128i py = _mm_add_epi32(_mm_slli_epi32(_mm_add_epi32(by0, row), kSubpixelBits), _mm_set1_epi32(kSubpixelHalf));
-    __m128i inside = _mm_cmpgt_epi32(centres, kv);  // k < centres
-    for (int i = 0; i < 3; ++i) {
-      const __m128i e = _mm_sub_epi32(_mm_add_epi32(_mm_mullo_epi32(a[i], _mm_sub_epi32(px, xs[i])), _mm_mullo_epi32(b[i], _mm_sub_epi32(py, ys[i]))),
-                                      bias[i]);
-      inside = _mm_andnot_si128(_mm_cmpgt_epi32(zero, e), inside);  // e >= 0
+    if (k > 0) {
+      const __m128i next = _mm_add_epi32(col, one), wraps = _mm_cmpeq_epi32(next, w);
+      col = _mm_andnot_si128(wraps, next);
+      for (int i = 0; i < 3; ++i) e[i] = _mm_add_epi32(e[i], _mm_blendv_epi8(right[i], next_row[i], wraps));
     }
-    covered = _mm_or_si128(covered, inside);
+    // Inside where k < centres and no edge is negative.
+    const __m128i outside = _mm_cmpgt_epi32(zero, _mm_or_si128(_mm_or_si128(e[0], e[1]), e[2]));
+    covered = _mm_or_si128(covered, _mm_andnot_si128(outside, _mm_cmpgt_epi32(centres, _mm_set1_epi32(k))));
   }
   empty = small & ~static_cast<unsigned>(_mm_movemask_ps(_mm_castsi128_ps(covered)));
 }
