@@ -332,8 +332,8 @@ void stage_vertex(benchmark::State& state, std::string scene_name, Backend loops
 // bands > 1: what the worker of band 0 does in a banded frame of that many bands: the cull pass of
 // the first share (slice) of the triangles, then setup and binning of what every share listed for
 // band 0 (the other shares' lists, made by the other workers, are made once beforehand).
-// quad: four triangles at a time (the avx2 and avx512 backends' setup) instead of one.
-// setup: Backend::Scalar for one triangle at a time, else the four-lane setup of that backend.
+// setup: Backend::Scalar for one triangle at a time (setup_triangle), else that backend's four-lane
+// setup.
 void stage_setup_bin(benchmark::State& state, std::string scene_name, int bands, Backend setup) {
   StageSetup& s = stage(scene_name);
   const Mesh& mesh = s.model->mesh;

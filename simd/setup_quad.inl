@@ -4,11 +4,11 @@
 // same bits.
 //
 // Included by setup_avx2.cpp and setup_avx512.cpp inside namespace tr::<isa>: the same 128- and
-// 256-bit source, compiled a second time with the AVX-512 flags for that backend, where the
-// encodings reach 32 vector registers instead of 16. (This function holds more live vectors than
-// 16 registers: its AVX2 build spills and reloads about a quarter of its instructions' worth. On
-// the Zen 5 VM, interleaved, avx512 frames: sphere-1m 16.87 -> 16.49 ms on one thread, 9.96 ->
-// 9.65 on two, bunny-1080p 2.58 -> 2.54, spot-console 0.141 -> 0.139.)
+// 256-bit source, compiled a second time with the AVX-512 flags for that backend. There GCC has 32
+// vector registers instead of 16 and the EVEX forms (mask registers, three-input logic): that build
+// of this function addresses the stack 249 times instead of 301, and on the Zen 5 VM (interleaved,
+// avx512 frames) sphere-1m went 16.87 -> 16.49 ms on one thread and 9.96 -> 9.65 on two,
+// bunny-1080p 2.58 -> 2.54, spot-console 0.141 -> 0.139.
 namespace {
 
 // before(a, b) of setup_triangle, per lane: a.y < b.y || (a.y == b.y && a.x < b.x).
