@@ -8,6 +8,7 @@
 //                                         triangles at a time, the avx2 backend's setup; quad:avx512 the
 //                                         avx512 backend's build of it), Stage/raster/<model>/<backend>
 //   Present/spot-console/...              ConsolePresenter::encode on rendered frames
+//   Machine/cross_core_round_trip         the machine itself (bench_machine.cpp)
 // Models and textures are loaded once (a static SceneBuilder) outside every timed region.
 #include <benchmark/benchmark.h>
 

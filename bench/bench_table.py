@@ -71,8 +71,13 @@ def main(path, scene_only=False):
         if (scene, threads) not in rows:
             rows.append((scene, threads))
     ctx = data.get("context", {})
+    # The machine's cross-core round trip in this run (bench_machine.cpp), which two-thread frames
+    # on a VM follow.
+    trips = [to_ms(b["real_time"], b.get("time_unit", "ns")) * 1e6 for b in data.get("benchmarks", [])
+             if b.get("run_name", b.get("name", "")) == "Machine/cross_core_round_trip" and b.get("run_type") != "aggregate"]
+    trip = f", cross-core round trip {statistics.median(trips):.0f} ns" if trips else ""
     print(f"Median ms/frame ({ctx.get('num_cpus', '?')} CPUs at {ctx.get('mhz_per_cpu', '?')} MHz, "
-          f"{ctx.get('date', '')})\n")
+          f"{ctx.get('date', '')}{trip})\n")
     print("| scene | threads | " + " | ".join(backends) + " |")
     print("| --- | ---: | " + " | ".join("---:" for _ in backends) + " |")
     for scene, threads in rows:

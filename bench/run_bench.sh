@@ -28,7 +28,13 @@ if [[ $peer == 1 ]]; then
 fi
 
 mkdir -p build
-echo "load before: $(uptime)"
+# How long a cache line takes between the first two CPUs and back (bench_machine.cpp): on a VM it
+# changes from minute to minute, and two-thread frames with it.
+round_trip() {
+  ./build/release/bench/tilerast_bench --benchmark_filter='^Machine/cross_core_round_trip$' --benchmark_min_time=0.2 2>/dev/null |
+    awk '/^Machine\//{print $2 " " $3}'
+}
+echo "load before: $(uptime); cross-core round trip: $(round_trip)"
 start=$(date +%s)
 ./build/release/bench/tilerast_bench \
   --benchmark_repetitions=3 \
@@ -38,7 +44,7 @@ start=$(date +%s)
   --benchmark_out_format=json \
   "${args[@]+"${args[@]}"}"
 end=$(date +%s)
-echo "suite: $((end - start)) s; load after: $(uptime)"
+echo "suite: $((end - start)) s; load after: $(uptime); cross-core round trip: $(round_trip)"
 echo
 
 python3 bench/bench_table.py build/bench.json
