@@ -215,7 +215,7 @@ static inline bool takes_blocks(const ScreenTriangle& t, const TileRect& rect, b
 }
 
 // make_edge_functions() for a triangle that takes_blocks(), in 32-bit integers and relative to the
-// centre of its box's first pixel (bx0, by0), edge i in lane i (lane 3 is 0): edge i at that
+// centre of its box's first pixel (bx0, by0), edge i in lane i (lane 3 is unused): edge i at that
 // centre (c0), and its steps per pixel in x and y. a * X + b * Y + c = a * (X - x_i) + b * (Y - y_i)
 // - bias with c = -a * x_i - b * y_i - bias, so these are the same integers. Within kNearExtent
 // every difference here is below 2^15 + 2^8 (the box's first centre lies within a pixel of the
@@ -226,7 +226,11 @@ struct SmallEdges {
   __m128i c0, step_x, step_y;
 };
 static inline __attribute__((always_inline)) SmallEdges small_edge_functions(const ScreenTriangle& t) {
-  const __m128i x = _mm_setr_epi32(t.x[0], t.x[1], t.x[2], 0), y = _mm_setr_epi32(t.y[0], t.y[1], t.y[2], 0);
+  // Vertex i's x and y in lane i, from two loads of the header (x[3] and y[3] are its first 24
+  // bytes): lane 3 holds y[0] and the box's first corner, and the edges' lane 3 is never read.
+  const __m128i x = _mm_loadu_si128(reinterpret_cast<const __m128i*>(t.x));
+  const __m128i y = _mm_loadu_si128(reinterpret_cast<const __m128i*>(t.y));
+  static_assert(offsetof(ScreenTriangle, y) == 12 && offsetof(ScreenTriangle, bx0) == 24);
   // Edge i runs from vertex i to vertex j = i + 1 (mod 3).
   const __m128i dx = _mm_sub_epi32(_mm_shuffle_epi32(x, _MM_SHUFFLE(3, 0, 2, 1)), x);
   const __m128i dy = _mm_sub_epi32(_mm_shuffle_epi32(y, _MM_SHUFFLE(3, 0, 2, 1)), y);
@@ -310,43 +314,95 @@ void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect
   // and its centre is covered, so within the triangle's box (which holds every covered centre of
   // the frame). Hence no test of the lanes against the box (8 of the 27 instructions of a block
   // visit on AVX2, and 5 a row of blocks).
-  const int first_bx = block_start<kBlockW>(x_lo, x_hi, rect.x1);
   const int first_by = block_start<kBlockH>(y_begin, y_end, rect.y1);
   // The edges at each block's first pixel, stepped from block to block (exact: integers, and every
   // block stepped to lies within the widened box of kNearExtent).
   const __m128i block_step_x = _mm_mullo_epi32(e.step_x, _mm_set1_epi32(kBlockW));
   const __m128i block_step_y = _mm_mullo_epi32(e.step_y, _mm_set1_epi32(kBlockH));
-  __m128i row_edges = _mm_add_epi32(_mm_add_epi32(e.c0, _mm_mullo_epi32(e.step_x, _mm_set1_epi32(first_bx - t.bx0))),
-                                    _mm_mullo_epi32(e.step_y, _mm_set1_epi32(first_by - t.by0)));
-  for (int by = first_by; by < y_end; by += kBlockH, row_edges = _mm_add_epi32(row_edges, block_step_y)) {
-    bool row_ready = false;
-    vf fy = vf_set1(0.0f), zrow = fy;  // (set at the row's first block with fragments)
-    __m128i edges = row_edges;
-    for (int bx = first_bx; bx < x_hi; bx += kBlockW, edges = _mm_add_epi32(edges, block_step_x)) {
-      // Inside all three edges: no sign bit in any of their values.
-      const vi ev = vi_or(vi_or(vi_add(vi_splat_lane<0>(edges), lane_e0), vi_add(vi_splat_lane<1>(edges), lane_e1)),
-                          vi_add(vi_splat_lane<2>(edges), lane_e2));
-      const vm inside = m_nonneg(ev);
-      if (!m_any(inside)) continue;
-      if (!row_ready) {  // the row terms c + dy * fy, per lane (lanes sit on different rows)
-        fy = vf_add(vf_from_vi(vi_add(vi_set1(by - t.by0), ldy)), vf_set1(0.5f));
-        zrow = vf_add(vf_set1(t.depth.c), vf_mul(vf_set1(t.depth.dy), fy));
-        out.block_row(by, fy);
-        row_ready = true;
+  auto edges_at = [&](int bx, int by) {
+    return _mm_add_epi32(_mm_add_epi32(e.c0, _mm_mullo_epi32(e.step_x, _mm_set1_epi32(bx - t.bx0))),
+                         _mm_mullo_epi32(e.step_y, _mm_set1_epi32(by - t.by0)));
+  };
+  // Inside all three edges: no sign bit in any of their values.
+  auto inside_of = [&](__m128i edges) {
+    return m_nonneg(vi_or(vi_or(vi_add(vi_splat_lane<0>(edges), lane_e0), vi_add(vi_splat_lane<1>(edges), lane_e1)),
+                          vi_add(vi_splat_lane<2>(edges), lane_e2)));
+  };
+  // The row terms c + dy * fy of a row of blocks, per lane (lanes sit on different rows).
+  vf zrow = vf_set1(0.0f);
+  auto start_row = [&](int by) __attribute__((always_inline)) {
+    const vf fy = vf_add(vf_from_vi(vi_add(vi_set1(by - t.by0), ldy)), vf_set1(0.5f));
+    zrow = vf_add(vf_set1(t.depth.c), vf_mul(vf_set1(t.depth.dy), fy));
+    out.block_row(by, fy);
+  };
+  // A block with lanes inside: the depth test and write, and the sink.
+  auto draw_block = [&](int bx, int by, vm inside) __attribute__((always_inline)) {
+    covered += static_cast<uint64_t>(m_count(inside));
+    const std::size_t at = static_cast<std::size_t>(by) * rt.stride + bx;
+    if (rt.overdraw) store_block_i(rt.overdraw + at, stride, count_lanes(inside, load_block_i(rt.overdraw + at, stride)));
+    const vf fx = vf_add(vf_from_vi(vi_add(vi_set1(bx - t.bx0), ldx)), vf_set1(0.5f));
+    const vf z = vf_add(zrow, vf_mul(dz, fx));
+    const vf old_z = load_block_f(rt.depth + at, stride);
+    const vm pass = m_and(inside, m_gt_f(z, old_z));
+    if constexpr (!Out::kCheap) {
+      if (!m_any(pass)) return;
+    }
+    store_block_f(rt.depth + at, stride, blend_f(pass, old_z, z));
+    shaded += static_cast<uint64_t>(m_count(pass));
+    out.block(bx, by, fx, z, pass);
+  };
+  // Boxes one or two blocks wide (nearly every triangle of the meshes and of the 10- and 100-pixel
+  // sweeps): a row's blocks unrolled, starting at the box or moved back to end at the tile's edge
+  // as below. The column loop's exit, which mispredicted whenever the width in blocks changed
+  // from one triangle to the next (0.98 times a draw call on the 10-pixel sweep, of 2.24), is
+  // gone, and with it, for a cheap sink, the test of each block for lanes inside: a row of two
+  // is tested as a whole.
+  auto walk_rows = [&](auto columns, int bx) __attribute__((always_inline)) {
+    constexpr int kColumns = decltype(columns)::value;
+    __m128i row_edges = edges_at(bx, first_by);
+    for (int by = first_by; by < y_end; by += kBlockH, row_edges = _mm_add_epi32(row_edges, block_step_y)) {
+      const vm left = inside_of(row_edges);
+      if constexpr (kColumns == 1) {
+        if (!m_any(left)) continue;
+        start_row(by);
+        draw_block(bx, by, left);
+      } else {
+        const vm right = inside_of(_mm_add_epi32(row_edges, block_step_x));
+        if constexpr (Out::kCheap) {
+          if (!m_any(m_or(left, right))) continue;
+          start_row(by);
+          draw_block(bx, by, left);
+          draw_block(bx + kBlockW, by, right);
+        } else {
+          const bool any_left = m_any(left), any_right = m_any(right);
+          if (!(any_left || any_right)) continue;
+          start_row(by);
+          if (any_left) draw_block(bx, by, left);
+          if (any_right) draw_block(bx + kBlockW, by, right);
+        }
       }
-      covered += static_cast<uint64_t>(m_count(inside));
-      const std::size_t at = static_cast<std::size_t>(by) * rt.stride + bx;
-      if (rt.overdraw) store_block_i(rt.overdraw + at, stride, count_lanes(inside, load_block_i(rt.overdraw + at, stride)));
-      const vf fx = vf_add(vf_from_vi(vi_add(vi_set1(bx - t.bx0), ldx)), vf_set1(0.5f));
-      const vf z = vf_add(zrow, vf_mul(dz, fx));
-      const vf old_z = load_block_f(rt.depth + at, stride);
-      const vm pass = m_and(inside, m_gt_f(z, old_z));
-      if constexpr (!Out::kCheap) {
-        if (!m_any(pass)) continue;
+    }
+  };
+  const int width = x_hi - x_lo;
+  if (width <= kBlockW) {
+    walk_rows(std::integral_constant<int, 1>{}, imin(x_lo, rect.x1 - kBlockW));
+  } else if (width <= 2 * kBlockW && rect.x1 - rect.x0 >= 2 * kBlockW) {
+    walk_rows(std::integral_constant<int, 2>{}, imin(x_lo, rect.x1 - 2 * kBlockW));
+  } else {
+    const int first_bx = block_start<kBlockW>(x_lo, x_hi, rect.x1);
+    __m128i row_edges = edges_at(first_bx, first_by);
+    for (int by = first_by; by < y_end; by += kBlockH, row_edges = _mm_add_epi32(row_edges, block_step_y)) {
+      bool row_ready = false;  // start_row at the row's first block with fragments
+      __m128i edges = row_edges;
+      for (int bx = first_bx; bx < x_hi; bx += kBlockW, edges = _mm_add_epi32(edges, block_step_x)) {
+        const vm inside = inside_of(edges);
+        if (!m_any(inside)) continue;
+        if (!row_ready) {
+          start_row(by);
+          row_ready = true;
+        }
+        draw_block(bx, by, inside);
       }
-      store_block_f(rt.depth + at, stride, blend_f(pass, old_z, z));
-      shaded += static_cast<uint64_t>(m_count(pass));
-      out.block(bx, by, fx, z, pass);
     }
   }
   counters.pixels_covered += covered;
@@ -358,10 +414,12 @@ void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect
 // their comparison with the span's ends are left out. callgrind, Scene/quads-64/avx2's raster:
 // 567M -> 469M instructions. Kept apart from walk_spans' loop, whose registers it cost otherwise:
 // as a second loop in walk_spans, unlit Fillrate/avx2 px:100 +2.5%; with the lane group a helper
-// shared by both, +1.4%.
+// shared by both, +1.4%. Aligned to a cache line: its loop is most of quads-64's time, and where
+// other code moved it by 16 bytes (an unrelated change in walk_blocks), the same instructions
+// took quads-64/avx2 from 12.7 to 15.2 ms a frame (one thread, interleaved, 5 rounds).
 template <class Out>
-__attribute__((noinline)) void walk_covered_tile(const ScreenTriangle& t, const RasterTarget& rt, const TileRect& rect,
-                                                 RasterCounters& counters, Out& sink) {
+__attribute__((noinline, aligned(64))) void walk_covered_tile(const ScreenTriangle& t, const RasterTarget& rt,
+                                                              const TileRect& rect, RasterCounters& counters, Out& sink) {
   std::conditional_t<Out::kWalkCopies, Out, Out&> out = sink;  // see walk_spans
   const vf dz = vf_set1(t.depth.dx);
   vi shaded = vi_set1(0);
@@ -705,7 +763,7 @@ constexpr bool kDefers = Tex != TexFilter::None || Mode == ShadingMode::Phong;
 static inline bool defers(const DrawState& ds) { return ds.filter() != TexFilter::None || ds.mode == ShadingMode::Phong; }
 
 template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
-void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTarget& rt, const TileRect& rect,
+static inline __attribute__((always_inline)) void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTarget& rt, const TileRect& rect,
                    bool full_tile, RasterCounters& counters, DeferredTile* d) {
   if constexpr (kDefers<Mode, Tex>) {
     if (d) {
@@ -727,12 +785,46 @@ void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTar
   else walk_spans(t, rt, rect, full_tile, counters, out);
 }
 
-using DrawFn = void (*)(const ScreenTriangle&, const DrawState&, const RasterTarget&, const TileRect&, bool,
-                        RasterCounters&, DeferredTile*);
+// Draws bin's triangles from entry i on while they use the draw state ds; returns the entry where
+// another state begins (or the bin's count). One call a run of triangles instead of one a
+// triangle: the target, the tile and the counters stay in registers from triangle to triangle.
+template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
+uint32_t draw_run(const BinRange& bin, uint32_t i, const DrawState& ds, const TileWork& work,
+                  RasterCounters& counters, DeferredTile* d) {
+  // Copies, read once: every store of the draws may alias them as far as the compiler knows.
+  const RasterTarget rt = work.target;
+  const TileRect rect = work.rect;
+  const DrawState* const draws = work.draws;
+  const std::byte* const arena = bin.arena;
+  const uint32_t* const refs = bin.refs;
+  const uint32_t count = bin.count;
+  RasterCounters local{};
+  for (; i < count; ++i) {
+    // A tile's triangles are wherever setup put them in the chunk's arena; when the triangles of
+    // a tile are far apart in submission order each one is a cache miss, so fetch ahead: both
+    // lines a header can straddle (48 bytes at any 16-byte granule), which took the Fillrate
+    // sweep's 10-pixel triangles (random places, every one a miss) from 36.6 to 32.4 ms a frame
+    // unlit and 66 to 58 ms shaded (AVX2, one thread, interleaved, medians of 5).
+    if (i + kPrefetchAhead < count) {
+      const std::byte* next = reinterpret_cast<const std::byte*>(binned_triangle(arena, refs[i + kPrefetchAhead]));
+      __builtin_prefetch(next);
+      __builtin_prefetch(next + 63);
+    }
+    const uint32_t ref = refs[i];
+    const ScreenTriangle& t = *binned_triangle(arena, ref);
+    if (&draws[t.draw] != &ds) break;
+    draw_triangle<Mode, Tex, Perspective, PointLights>(t, ds, rt, rect, (ref & kBinFullTile) != 0, local, d);
+  }
+  counters.pixels_covered += local.pixels_covered;
+  counters.pixels_shaded += local.pixels_shaded;
+  return i;
+}
+
+using DrawFn = uint32_t (*)(const BinRange&, uint32_t, const DrawState&, const TileWork&, RasterCounters&, DeferredTile*);
 
 template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 struct DrawKernel {
-  static constexpr DrawFn fn = draw_triangle<Mode, Tex, Perspective, PointLights>;
+  static constexpr DrawFn fn = draw_run<Mode, Tex, Perspective, PointLights>;
 };
 
 using ShadeFn = void (*)(const DrawState&, const RasterTarget&, const TileRect&, DeferredTile&);
@@ -829,20 +921,8 @@ void raster_tile(const TileWork& work, RasterCounters& counters) {
   DeferredTile* deferred = nullptr;  // &deferred_tile while the current state (and its fragments) defers
   for (int b = 0; b < work.bin_count; ++b) {
     const BinRange& bin = work.bins[b];
-    for (uint32_t i = 0; i < bin.count; ++i) {
-      // A tile's triangles are wherever setup put them in the chunk's arena; when the triangles of
-      // a tile are far apart in submission order each one is a cache miss, so fetch ahead: both
-      // lines a header can straddle (48 bytes at any 16-byte granule), which took the Fillrate
-      // sweep's 10-pixel triangles (random places, every one a miss) from 36.6 to 32.4 ms a frame
-      // unlit and 66 to 58 ms shaded (AVX2, one thread, interleaved, medians of 5).
-      if (i + kPrefetchAhead < bin.count) {
-        const std::byte* next = reinterpret_cast<const std::byte*>(binned_triangle(bin.arena, bin.refs[i + kPrefetchAhead]));
-        __builtin_prefetch(next);
-        __builtin_prefetch(next + 63);
-      }
-      const uint32_t ref = bin.refs[i];
-      const ScreenTriangle* t = binned_triangle(bin.arena, ref);
-      const DrawState* ds = &work.draws[t->draw];
+    for (uint32_t i = 0; i < bin.count;) {
+      const DrawState* ds = &work.draws[binned_triangle(bin.arena, bin.refs[i])->draw];
       if (ds != last_state) {
         if (deferred) shade(*last_state, work.target, work.rect, *deferred);
         draw = select_draw<DrawKernel>(*ds);
@@ -852,7 +932,7 @@ void raster_tile(const TileWork& work, RasterCounters& counters) {
         if (!defer && deferred_tile.clear_pending) clear_colour_now();
         last_state = ds;
       }
-      draw(*t, *ds, work.target, work.rect, (ref & kBinFullTile) != 0, counters, deferred);
+      i = draw(bin, i, *ds, work, counters, deferred);
     }
   }
   if (deferred) shade(*last_state, work.target, work.rect, *deferred);
