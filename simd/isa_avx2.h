@@ -44,7 +44,6 @@ static inline vm m_ge_i(vi a, vi b) { return _mm256_xor_si256(_mm256_cmpgt_epi32
 static inline vm m_lt_i(vi a, vi b) { return _mm256_cmpgt_epi32(b, a); }
 static inline vm m_all() { return _mm256_set1_epi32(-1); }  // every lane
 static inline vm m_and(vm a, vm b) { return _mm256_and_si256(a, b); }
-static inline vm m_or(vm a, vm b) { return _mm256_or_si256(a, b); }
 static inline vm m_andnot(vm a, vm b) { return _mm256_andnot_si256(a, b); }  // b and not a
 static inline vm m_eq_i(vi a, vi b) { return _mm256_cmpeq_epi32(a, b); }
 static inline unsigned m_bits(vm a) { return static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(a))); }

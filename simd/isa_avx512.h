@@ -45,7 +45,6 @@ static inline vm m_ge_i(vi a, vi b) { return _mm512_cmpge_epi32_mask(a, b); }
 static inline vm m_lt_i(vi a, vi b) { return _mm512_cmplt_epi32_mask(a, b); }
 static inline vm m_all() { return static_cast<vm>(0xFFFF); }  // every lane
 static inline vm m_and(vm a, vm b) { return static_cast<vm>(a & b); }
-static inline vm m_or(vm a, vm b) { return static_cast<vm>(a | b); }
 static inline vm m_andnot(vm a, vm b) { return static_cast<vm>(~a & b); }  // b and not a
 static inline vm m_eq_i(vi a, vi b) { return _mm512_cmpeq_epi32_mask(a, b); }
 static inline unsigned m_bits(vm a) { return static_cast<unsigned>(a); }

@@ -44,7 +44,6 @@ static inline vm m_ge_i(vi a, vi b) { return _mm_xor_si128(_mm_cmpgt_epi32(b, a)
 static inline vm m_lt_i(vi a, vi b) { return _mm_cmpgt_epi32(b, a); }
 static inline vm m_all() { return _mm_set1_epi32(-1); }  // every lane
 static inline vm m_and(vm a, vm b) { return _mm_and_si128(a, b); }
-static inline vm m_or(vm a, vm b) { return _mm_or_si128(a, b); }
 static inline vm m_andnot(vm a, vm b) { return _mm_andnot_si128(a, b); }  // b and not a
 static inline vm m_eq_i(vi a, vi b) { return _mm_cmpeq_epi32(a, b); }
 static inline unsigned m_bits(vm a) { return static_cast<unsigned>(_mm_movemask_ps(_mm_castsi128_ps(a))); }

@@ -355,8 +355,8 @@ void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect
   // sweeps): a row's blocks unrolled, starting at the box or moved back to end at the tile's edge
   // as below. The column loop's exit, which mispredicted whenever the width in blocks changed
   // from one triangle to the next (0.98 times a draw call on the 10-pixel sweep, of 2.24), is
-  // gone, and with it, for a cheap sink, the test of each block for lanes inside: a row of two
-  // is tested as a whole.
+  // gone. (Drawing both blocks of a row without testing each for lanes inside, for the sinks whose
+  // stores are cheap, was slower: unlit Fillrate px:10 avx2 +4%, avx512 +8%.)
   auto walk_rows = [&](auto columns, int bx) __attribute__((always_inline)) {
     constexpr int kColumns = decltype(columns)::value;
     __m128i row_edges = edges_at(bx, first_by);
@@ -368,18 +368,11 @@ void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect
         draw_block(bx, by, left);
       } else {
         const vm right = inside_of(_mm_add_epi32(row_edges, block_step_x));
-        if constexpr (Out::kCheap) {
-          if (!m_any(m_or(left, right))) continue;
-          start_row(by);
-          draw_block(bx, by, left);
-          draw_block(bx + kBlockW, by, right);
-        } else {
-          const bool any_left = m_any(left), any_right = m_any(right);
-          if (!(any_left || any_right)) continue;
-          start_row(by);
-          if (any_left) draw_block(bx, by, left);
-          if (any_right) draw_block(bx + kBlockW, by, right);
-        }
+        const bool any_left = m_any(left), any_right = m_any(right);
+        if (!(any_left || any_right)) continue;
+        start_row(by);
+        if (any_left) draw_block(bx, by, left);
+        if (any_right) draw_block(bx + kBlockW, by, right);
       }
     }
   };
