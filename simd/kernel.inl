@@ -294,7 +294,9 @@ void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect
                  Out& out) {
   TileBox box;
   if (!box_in_tile(t, rect, box)) return;
-  const auto [y_begin, y_end, x_lo, x_hi] = box;
+  // (Plain names, not a structured binding: the lambdas below capture them, which C++20 allows but
+  // Debian 12's clang 14, the fuzz build's compiler, does not.)
+  const int y_begin = box.y_begin, y_end = box.y_end, x_lo = box.x_lo, x_hi = box.x_hi;
   const vf dz = vf_set1(t.depth.dx);
   uint64_t covered = 0, shaded = 0;
   // Small triangles: blocks of kBlockW x kBlockH pixels (4 x 4 with 16 lanes), so a triangle of a
