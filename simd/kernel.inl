@@ -355,9 +355,10 @@ void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect
   };
   // Boxes one or two blocks wide (nearly every triangle of the meshes and of the 10- and 100-pixel
   // sweeps): a row's blocks unrolled, starting at the box or moved back to end at the tile's edge
-  // as below. The column loop's exit, which mispredicted whenever the width in blocks changed
-  // from one triangle to the next (0.98 times a draw call on the 10-pixel sweep, of 2.24), is
-  // gone. (Drawing both blocks of a row without testing each for lanes inside, for the sinks whose
+  // as below (two blocks only where the tile is at least that wide; the second may then lie
+  // beyond the box, and its lanes outside an edge). The column loop's exit, which mispredicted
+  // whenever the width in blocks changed from one triangle to the next (callgrind's branch model:
+  // 0.98 times a draw call on the 10-pixel sweep, of 2.24 in all), is gone. (Drawing both blocks of a row without testing each for lanes inside, for the sinks whose
   // stores are cheap, was slower: unlit Fillrate px:10 avx2 +4%, avx512 +8%.)
   auto walk_rows = [&](auto columns, int bx) __attribute__((always_inline)) {
     constexpr int kColumns = decltype(columns)::value;
@@ -757,9 +758,15 @@ template <ShadingMode Mode, TexFilter Tex>
 constexpr bool kDefers = Tex != TexFilter::None || Mode == ShadingMode::Phong;
 static inline bool defers(const DrawState& ds) { return ds.filter() != TexFilter::None || ds.mode == ShadingMode::Phong; }
 
+// (Inlined into draw_run, its one caller. Called once a triangle from the tile loop, through a
+// pointer, with its entry and exit and the target and tile read again each time, the 10-pixel
+// unlit sweep's raster took 28 instructions a triangle more: 408M against 384M, callgrind,
+// Fillrate/avx2/px:10.)
 template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
-static inline __attribute__((always_inline)) void draw_triangle(const ScreenTriangle& t, const DrawState& ds, const RasterTarget& rt, const TileRect& rect,
-                   bool full_tile, RasterCounters& counters, DeferredTile* d) {
+static inline __attribute__((always_inline)) void draw_triangle(const ScreenTriangle& t, const DrawState& ds,
+                                                                const RasterTarget& rt, const TileRect& rect,
+                                                                bool full_tile, RasterCounters& counters,
+                                                                DeferredTile* d) {
   if constexpr (kDefers<Mode, Tex>) {
     if (d) {
       if (leaves_number(t, rect, full_tile)) {
