@@ -297,7 +297,11 @@ void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect
   // (Plain names, not a structured binding: the lambdas below capture them, which C++20 allows but
   // Debian 12's clang 14, the fuzz build's compiler, does not.)
   const int y_begin = box.y_begin, y_end = box.y_end, x_lo = box.x_lo, x_hi = box.x_hi;
-  const vf dz = vf_set1(t.depth.dx);
+  // What the walk reads of t, read once: through t every store below (depth, colour, the sink's
+  // planes) may alias it as far as the compiler knows, and its box origin and depth plane were
+  // read again for every block.
+  const int bx0 = t.bx0, by0 = t.by0;
+  const vf dz = vf_set1(t.depth.dx), depth_c = vf_set1(t.depth.c), depth_dy = vf_set1(t.depth.dy);
   uint64_t covered = 0, shaded = 0;
   // Small triangles: blocks of kBlockW x kBlockH pixels (4 x 4 with 16 lanes), so a triangle of a
   // few pixels fills lanes instead of leaving most of a 16-pixel row group empty. Coverage per
@@ -322,28 +326,33 @@ void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect
   const __m128i block_step_x = _mm_mullo_epi32(e.step_x, _mm_set1_epi32(kBlockW));
   const __m128i block_step_y = _mm_mullo_epi32(e.step_y, _mm_set1_epi32(kBlockH));
   auto edges_at = [&](int bx, int by) {
-    return _mm_add_epi32(_mm_add_epi32(e.c0, _mm_mullo_epi32(e.step_x, _mm_set1_epi32(bx - t.bx0))),
-                         _mm_mullo_epi32(e.step_y, _mm_set1_epi32(by - t.by0)));
+    return _mm_add_epi32(_mm_add_epi32(e.c0, _mm_mullo_epi32(e.step_x, _mm_set1_epi32(bx - bx0))),
+                         _mm_mullo_epi32(e.step_y, _mm_set1_epi32(by - by0)));
   };
   // Inside all three edges: no sign bit in any of their values.
   auto inside_of = [&](__m128i edges) {
     return m_nonneg(vi_or(vi_or(vi_add(vi_splat_lane<0>(edges), lane_e0), vi_add(vi_splat_lane<1>(edges), lane_e1)),
                           vi_add(vi_splat_lane<2>(edges), lane_e2)));
   };
+  // fx = float(x - bx0) + 0.5 and fy = float(y - by0) + 0.5 per lane, half-integers far below
+  // 2^23: stepped by whole blocks they are exact, the same bits as formed afresh. So are the
+  // products dz * fx of a column of blocks, formed once for the column: a block's depth
+  // zrow + dz * fx is then one addition (each block formed its fx and the product again: 9
+  // instructions of the 43 of a block drawn, unlit, AVX2).
+  auto fx_at = [&](int bx) { return vf_add(vf_from_vi(vi_add(vi_set1(bx - bx0), ldx)), vf_set1(0.5f)); };
+  const vf block_fy = vf_set1(static_cast<float>(kBlockH)), block_fx = vf_set1(static_cast<float>(kBlockW));
   // The row terms c + dy * fy of a row of blocks, per lane (lanes sit on different rows).
   vf zrow = vf_set1(0.0f);
-  auto start_row = [&](int by) __attribute__((always_inline)) {
-    const vf fy = vf_add(vf_from_vi(vi_add(vi_set1(by - t.by0), ldy)), vf_set1(0.5f));
-    zrow = vf_add(vf_set1(t.depth.c), vf_mul(vf_set1(t.depth.dy), fy));
+  auto start_row = [&](int by, vf fy) __attribute__((always_inline)) {
+    zrow = vf_add(depth_c, vf_mul(depth_dy, fy));
     out.block_row(by, fy);
   };
-  // A block with lanes inside: the depth test and write, and the sink.
-  auto draw_block = [&](int bx, int by, vm inside) __attribute__((always_inline)) {
+  // A block with lanes inside: the depth test and write, and the sink. dz_fx: dz * fx.
+  auto draw_block = [&](int bx, int by, vf fx, vf dz_fx, vm inside) __attribute__((always_inline)) {
     covered += static_cast<uint64_t>(m_count(inside));
     const std::size_t at = static_cast<std::size_t>(by) * rt.stride + bx;
     if (rt.overdraw) store_block_i(rt.overdraw + at, stride, count_lanes(inside, load_block_i(rt.overdraw + at, stride)));
-    const vf fx = vf_add(vf_from_vi(vi_add(vi_set1(bx - t.bx0), ldx)), vf_set1(0.5f));
-    const vf z = vf_add(zrow, vf_mul(dz, fx));
+    const vf z = vf_add(zrow, dz_fx);
     const vf old_z = load_block_f(rt.depth + at, stride);
     const vm pass = m_and(inside, m_gt_f(z, old_z));
     if constexpr (!Out::kCheap) {
@@ -358,24 +367,33 @@ void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect
   // as below (two blocks only where the tile is at least that wide; the second may then lie
   // beyond the box, and its lanes outside an edge). The column loop's exit, which mispredicted
   // whenever the width in blocks changed from one triangle to the next (callgrind's branch model:
-  // 0.98 times a draw call on the 10-pixel sweep, of 2.24 in all), is gone. (Drawing both blocks of a row without testing each for lanes inside, for the sinks whose
-  // stores are cheap, was slower: unlit Fillrate px:10 avx2 +4%, avx512 +8%.)
+  // 0.98 times a draw call on the 10-pixel sweep, of 2.24 in all), is gone. (Drawing both blocks
+  // of a row without testing each for lanes inside, for the sinks whose stores are cheap, was
+  // slower: unlit Fillrate px:10 avx2 +4%, avx512 +8%.)
   auto walk_rows = [&](auto columns, int bx) __attribute__((always_inline)) {
     constexpr int kColumns = decltype(columns)::value;
+    const vf fx_left = fx_at(bx), dz_left = vf_mul(dz, fx_left);
+    vf fx_right = fx_left, dz_right = dz_left;
+    if constexpr (kColumns == 2) {
+      fx_right = vf_add(fx_left, block_fx);
+      dz_right = vf_mul(dz, fx_right);
+    }
     __m128i row_edges = edges_at(bx, first_by);
-    for (int by = first_by; by < y_end; by += kBlockH, row_edges = _mm_add_epi32(row_edges, block_step_y)) {
+    vf fy = vf_add(vf_from_vi(vi_add(vi_set1(first_by - by0), ldy)), vf_set1(0.5f));
+    for (int by = first_by; by < y_end;
+         by += kBlockH, row_edges = _mm_add_epi32(row_edges, block_step_y), fy = vf_add(fy, block_fy)) {
       const vm left = inside_of(row_edges);
       if constexpr (kColumns == 1) {
         if (!m_any(left)) continue;
-        start_row(by);
-        draw_block(bx, by, left);
+        start_row(by, fy);
+        draw_block(bx, by, fx_left, dz_left, left);
       } else {
         const vm right = inside_of(_mm_add_epi32(row_edges, block_step_x));
         const bool any_left = m_any(left), any_right = m_any(right);
         if (!(any_left || any_right)) continue;
-        start_row(by);
-        if (any_left) draw_block(bx, by, left);
-        if (any_right) draw_block(bx + kBlockW, by, right);
+        start_row(by, fy);
+        if (any_left) draw_block(bx, by, fx_left, dz_left, left);
+        if (any_right) draw_block(bx + kBlockW, by, fx_right, dz_right, right);
       }
     }
   };
@@ -386,18 +404,23 @@ void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect
     walk_rows(std::integral_constant<int, 2>{}, imin(x_lo, rect.x1 - 2 * kBlockW));
   } else {
     const int first_bx = block_start<kBlockW>(x_lo, x_hi, rect.x1);
+    const vf first_fx = fx_at(first_bx);
     __m128i row_edges = edges_at(first_bx, first_by);
-    for (int by = first_by; by < y_end; by += kBlockH, row_edges = _mm_add_epi32(row_edges, block_step_y)) {
+    vf fy = vf_add(vf_from_vi(vi_add(vi_set1(first_by - by0), ldy)), vf_set1(0.5f));
+    for (int by = first_by; by < y_end;
+         by += kBlockH, row_edges = _mm_add_epi32(row_edges, block_step_y), fy = vf_add(fy, block_fy)) {
       bool row_ready = false;  // start_row at the row's first block with fragments
       __m128i edges = row_edges;
-      for (int bx = first_bx; bx < x_hi; bx += kBlockW, edges = _mm_add_epi32(edges, block_step_x)) {
+      vf fx = first_fx;
+      for (int bx = first_bx; bx < x_hi;
+           bx += kBlockW, edges = _mm_add_epi32(edges, block_step_x), fx = vf_add(fx, block_fx)) {
         const vm inside = inside_of(edges);
         if (!m_any(inside)) continue;
         if (!row_ready) {
-          start_row(by);
+          start_row(by, fy);
           row_ready = true;
         }
-        draw_block(bx, by, inside);
+        draw_block(bx, by, fx, vf_mul(dz, fx), inside);
       }
     }
   }
