@@ -85,29 +85,34 @@ static inline vi gather_i(const uint32_t* base, vi idx, vm active) {
 }
 
 // Pixel blocks for small triangles: 4 x 2 (two 16-byte rows per register), at any pixel (unaligned).
-inline constexpr int kBlockW = 4, kBlockH = 2;
-static inline vi block_lane_dx() { return _mm256_setr_epi32(0, 1, 2, 3, 0, 1, 2, 3); }
-static inline vi block_lane_dy() { return _mm256_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1); }
-static inline vi load_block_i(const uint32_t* p, std::ptrdiff_t stride) {
-  return _mm256_set_m128i(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p + stride)), _mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
-}
-static inline vf load_block_f(const float* p, std::ptrdiff_t stride) { return _mm256_set_m128(_mm_loadu_ps(p + stride), _mm_loadu_ps(p)); }
-static inline void store_block_i(uint32_t* p, std::ptrdiff_t stride, vi a) {
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(p), _mm256_castsi256_si128(a));
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(p + stride), _mm256_extracti128_si256(a, 1));
-}
-static inline void store_block_f(float* p, std::ptrdiff_t stride, vf a) {
-  _mm_storeu_ps(p, _mm256_castps256_ps128(a));
-  _mm_storeu_ps(p + stride, _mm256_extractf128_ps(a, 1));
-}
-
-// Stores of the lanes in m only (deferred shading's fragment values): a load, blend and store.
-// vmaskmovps stores measured faster on an earlier VM (Stage/raster/sphere/avx2 11.0 -> 10.2 ms,
-// quads-64 36.2 -> 33.3, commit 2ba9ee1 of 2026-12-13), but on session 13's (AMD family 25 model
-// 17, Zen 4) each takes several cycles: Stage/raster/sphere/avx2 13.05 -> 9.72 ms with the blend,
-// bunny 3.15 -> 2.36, spot-1080p's frame 2.04 -> 1.64 (one thread, 5 interleaved rounds).
-static inline void store_block_f_masked(float* p, std::ptrdiff_t stride, vm m, vf a) {
-  store_block_f(p, stride, blend_f(m, load_block_f(p, stride), a));
-}
+// The kernel's block walk takes NarrowBlock or WideBlock by the box's size (walk_blocks); here both
+// are this one. Always inlined: as members of a class GCC 12 called the depth block's load and
+// store out of line in the draw loops (callgrind, Fillrate/avx2/px:10's raster 303M -> 337M
+// instructions).
+struct Block4x2 {
+  static constexpr int kW = 4, kH = 2;
+  static inline __attribute__((always_inline)) vi lane_dx() { return _mm256_setr_epi32(0, 1, 2, 3, 0, 1, 2, 3); }
+  static inline __attribute__((always_inline)) vi lane_dy() { return _mm256_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1); }
+  static inline __attribute__((always_inline)) vi load_i(const uint32_t* p, std::ptrdiff_t stride) {
+    return _mm256_set_m128i(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p + stride)), _mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
+  }
+  static inline __attribute__((always_inline)) vf load_f(const float* p, std::ptrdiff_t stride) { return _mm256_set_m128(_mm_loadu_ps(p + stride), _mm_loadu_ps(p)); }
+  static inline __attribute__((always_inline)) void store_i(uint32_t* p, std::ptrdiff_t stride, vi a) {
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(p), _mm256_castsi256_si128(a));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(p + stride), _mm256_extracti128_si256(a, 1));
+  }
+  static inline __attribute__((always_inline)) void store_f(float* p, std::ptrdiff_t stride, vf a) {
+    _mm_storeu_ps(p, _mm256_castps256_ps128(a));
+    _mm_storeu_ps(p + stride, _mm256_extractf128_ps(a, 1));
+  }
+  // Stores of the lanes in m only (deferred shading's fragment values): a load, blend and store.
+  // vmaskmovps stores measured faster on an earlier VM (Stage/raster/sphere/avx2 11.0 -> 10.2 ms,
+  // quads-64 36.2 -> 33.3, commit 2ba9ee1 of 2026-12-13), but on session 13's (AMD family 25 model
+  // 17, Zen 4) each takes several cycles: Stage/raster/sphere/avx2 13.05 -> 9.72 ms with the blend,
+  // bunny 3.15 -> 2.36, spot-1080p's frame 2.04 -> 1.64 (one thread, 5 interleaved rounds).
+  static inline __attribute__((always_inline)) void store_f_masked(float* p, std::ptrdiff_t stride, vm m, vf a) { store_f(p, stride, blend_f(m, load_f(p, stride), a)); }
+};
+using NarrowBlock = Block4x2;
+using WideBlock = Block4x2;
 
 }  // namespace tr::avx2

@@ -89,43 +89,71 @@ static inline vi gather_i(const uint32_t* base, vi idx, vm active) {
   return out;
 }
 
-// Pixel blocks for small triangles: 4 x 4 (four 16-byte rows per register), at any pixel: blocks
-// start at the triangle's box (kernel.inl), so the rows need not be aligned.
-inline constexpr int kBlockW = 4, kBlockH = 4;
-static inline vi block_lane_dx() { return _mm512_setr_epi32(0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3); }
-static inline vi block_lane_dy() { return _mm512_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3); }
-static inline vi load_block_i(const uint32_t* p, std::ptrdiff_t stride) {
-  vi v = _mm512_castsi128_si512(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
-  v = _mm512_inserti32x4(v, _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + stride)), 1);
-  v = _mm512_inserti32x4(v, _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 2 * stride)), 2);
-  return _mm512_inserti32x4(v, _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 3 * stride)), 3);
-}
-static inline vf load_block_f(const float* p, std::ptrdiff_t stride) {
-  vf v = _mm512_castps128_ps512(_mm_loadu_ps(p));
-  v = _mm512_insertf32x4(v, _mm_loadu_ps(p + stride), 1);
-  v = _mm512_insertf32x4(v, _mm_loadu_ps(p + 2 * stride), 2);
-  return _mm512_insertf32x4(v, _mm_loadu_ps(p + 3 * stride), 3);
-}
-static inline void store_block_i(uint32_t* p, std::ptrdiff_t stride, vi a) {
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(p), _mm512_castsi512_si128(a));
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(p + stride), _mm512_extracti32x4_epi32(a, 1));
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(p + 2 * stride), _mm512_extracti32x4_epi32(a, 2));
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(p + 3 * stride), _mm512_extracti32x4_epi32(a, 3));
-}
-static inline void store_block_f(float* p, std::ptrdiff_t stride, vf a) {
-  _mm_storeu_ps(p, _mm512_castps512_ps128(a));
-  _mm_storeu_ps(p + stride, _mm512_extractf32x4_ps(a, 1));
-  _mm_storeu_ps(p + 2 * stride, _mm512_extractf32x4_ps(a, 2));
-  _mm_storeu_ps(p + 3 * stride, _mm512_extractf32x4_ps(a, 3));
-}
-
-// Stores of the lanes in m only (deferred shading's fragment values): one masked store per row,
-// which on Zen 4 measured 4-6% faster than a load, blend and store (avx2 is the other way round).
-static inline void store_block_f_masked(float* p, std::ptrdiff_t stride, vm m, vf a) {
-  _mm_mask_storeu_ps(p, static_cast<__mmask8>(m & 0xf), _mm512_castps512_ps128(a));
-  _mm_mask_storeu_ps(p + stride, static_cast<__mmask8>((m >> 4) & 0xf), _mm512_extractf32x4_ps(a, 1));
-  _mm_mask_storeu_ps(p + 2 * stride, static_cast<__mmask8>((m >> 8) & 0xf), _mm512_extractf32x4_ps(a, 2));
-  _mm_mask_storeu_ps(p + 3 * stride, static_cast<__mmask8>((m >> 12) & 0xf), _mm512_extractf32x4_ps(a, 3));
-}
+// Pixel blocks for small triangles, at any pixel (unaligned): 4 x 4 (four 16-byte rows per
+// register) for narrow boxes, 8 x 2 (two 32-byte rows) for wider ones (the kernel's block walk
+// chooses by the box's size, see walk_blocks). (Always inlined, see isa_avx2.h.)
+struct Block4x4 {
+  static constexpr int kW = 4, kH = 4;
+  static inline __attribute__((always_inline)) vi lane_dx() { return _mm512_setr_epi32(0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3); }
+  static inline __attribute__((always_inline)) vi lane_dy() { return _mm512_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3); }
+  static inline __attribute__((always_inline)) vi load_i(const uint32_t* p, std::ptrdiff_t stride) {
+    vi v = _mm512_castsi128_si512(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
+    v = _mm512_inserti32x4(v, _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + stride)), 1);
+    v = _mm512_inserti32x4(v, _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 2 * stride)), 2);
+    return _mm512_inserti32x4(v, _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 3 * stride)), 3);
+  }
+  static inline __attribute__((always_inline)) vf load_f(const float* p, std::ptrdiff_t stride) {
+    vf v = _mm512_castps128_ps512(_mm_loadu_ps(p));
+    v = _mm512_insertf32x4(v, _mm_loadu_ps(p + stride), 1);
+    v = _mm512_insertf32x4(v, _mm_loadu_ps(p + 2 * stride), 2);
+    return _mm512_insertf32x4(v, _mm_loadu_ps(p + 3 * stride), 3);
+  }
+  static inline __attribute__((always_inline)) void store_i(uint32_t* p, std::ptrdiff_t stride, vi a) {
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(p), _mm512_castsi512_si128(a));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(p + stride), _mm512_extracti32x4_epi32(a, 1));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(p + 2 * stride), _mm512_extracti32x4_epi32(a, 2));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(p + 3 * stride), _mm512_extracti32x4_epi32(a, 3));
+  }
+  static inline __attribute__((always_inline)) void store_f(float* p, std::ptrdiff_t stride, vf a) {
+    _mm_storeu_ps(p, _mm512_castps512_ps128(a));
+    _mm_storeu_ps(p + stride, _mm512_extractf32x4_ps(a, 1));
+    _mm_storeu_ps(p + 2 * stride, _mm512_extractf32x4_ps(a, 2));
+    _mm_storeu_ps(p + 3 * stride, _mm512_extractf32x4_ps(a, 3));
+  }
+  // Stores of the lanes in m only (deferred shading's fragment values): one masked store per row,
+  // which on Zen 4 measured 4-6% faster than a load, blend and store (avx2 is the other way round).
+  static inline __attribute__((always_inline)) void store_f_masked(float* p, std::ptrdiff_t stride, vm m, vf a) {
+    _mm_mask_storeu_ps(p, static_cast<__mmask8>(m & 0xf), _mm512_castps512_ps128(a));
+    _mm_mask_storeu_ps(p + stride, static_cast<__mmask8>((m >> 4) & 0xf), _mm512_extractf32x4_ps(a, 1));
+    _mm_mask_storeu_ps(p + 2 * stride, static_cast<__mmask8>((m >> 8) & 0xf), _mm512_extractf32x4_ps(a, 2));
+    _mm_mask_storeu_ps(p + 3 * stride, static_cast<__mmask8>((m >> 12) & 0xf), _mm512_extractf32x4_ps(a, 3));
+  }
+};
+struct Block8x2 {
+  static constexpr int kW = 8, kH = 2;
+  static inline __attribute__((always_inline)) vi lane_dx() { return _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 0, 1, 2, 3, 4, 5, 6, 7); }
+  static inline __attribute__((always_inline)) vi lane_dy() { return _mm512_setr_epi32(0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1); }
+  static inline __attribute__((always_inline)) vi load_i(const uint32_t* p, std::ptrdiff_t stride) {
+    const vi v = _mm512_castsi256_si512(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)));
+    return _mm512_inserti32x8(v, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + stride)), 1);
+  }
+  static inline __attribute__((always_inline)) vf load_f(const float* p, std::ptrdiff_t stride) {
+    return _mm512_insertf32x8(_mm512_castps256_ps512(_mm256_loadu_ps(p)), _mm256_loadu_ps(p + stride), 1);
+  }
+  static inline __attribute__((always_inline)) void store_i(uint32_t* p, std::ptrdiff_t stride, vi a) {
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), _mm512_castsi512_si256(a));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(p + stride), _mm512_extracti32x8_epi32(a, 1));
+  }
+  static inline __attribute__((always_inline)) void store_f(float* p, std::ptrdiff_t stride, vf a) {
+    _mm256_storeu_ps(p, _mm512_castps512_ps256(a));
+    _mm256_storeu_ps(p + stride, _mm512_extractf32x8_ps(a, 1));
+  }
+  static inline __attribute__((always_inline)) void store_f_masked(float* p, std::ptrdiff_t stride, vm m, vf a) {
+    _mm256_mask_storeu_ps(p, static_cast<__mmask8>(m & 0xff), _mm512_castps512_ps256(a));
+    _mm256_mask_storeu_ps(p + stride, static_cast<__mmask8>(m >> 8), _mm512_extractf32x8_ps(a, 1));
+  }
+};
+using NarrowBlock = Block4x4;
+using WideBlock = Block8x2;
 
 }  // namespace tr::avx512

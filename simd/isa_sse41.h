@@ -91,18 +91,21 @@ static inline vi gather_i(const uint32_t* base, vi idx, vm active) {
   return _mm_load_si128(reinterpret_cast<const __m128i*>(out));
 }
 
-// Pixel blocks for small triangles: 4 x 1 here, at any pixel (unaligned).
-inline constexpr int kBlockW = 4, kBlockH = 1;
-static inline vi block_lane_dx() { return _mm_setr_epi32(0, 1, 2, 3); }
-static inline vi block_lane_dy() { return _mm_setzero_si128(); }
-static inline vi load_block_i(const uint32_t* p, std::ptrdiff_t) { return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p)); }
-static inline vf load_block_f(const float* p, std::ptrdiff_t) { return _mm_loadu_ps(p); }
-static inline void store_block_i(uint32_t* p, std::ptrdiff_t, vi a) { _mm_storeu_si128(reinterpret_cast<__m128i*>(p), a); }
-static inline void store_block_f(float* p, std::ptrdiff_t, vf a) { _mm_storeu_ps(p, a); }
-
-// Stores of the lanes in m only (deferred shading's fragment values), as a load, blend and store.
-static inline void store_block_f_masked(float* p, std::ptrdiff_t stride, vm m, vf a) {
-  store_block_f(p, stride, blend_f(m, load_block_f(p, stride), a));
-}
+// Pixel blocks for small triangles: 4 x 1 here, at any pixel (unaligned). The kernel's block walk
+// takes NarrowBlock or WideBlock by the box's size (walk_blocks); here both are this one. (Always
+// inlined, see isa_avx2.h.)
+struct Block4x1 {
+  static constexpr int kW = 4, kH = 1;
+  static inline __attribute__((always_inline)) vi lane_dx() { return _mm_setr_epi32(0, 1, 2, 3); }
+  static inline __attribute__((always_inline)) vi lane_dy() { return _mm_setzero_si128(); }
+  static inline __attribute__((always_inline)) vi load_i(const uint32_t* p, std::ptrdiff_t) { return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p)); }
+  static inline __attribute__((always_inline)) vf load_f(const float* p, std::ptrdiff_t) { return _mm_loadu_ps(p); }
+  static inline __attribute__((always_inline)) void store_i(uint32_t* p, std::ptrdiff_t, vi a) { _mm_storeu_si128(reinterpret_cast<__m128i*>(p), a); }
+  static inline __attribute__((always_inline)) void store_f(float* p, std::ptrdiff_t, vf a) { _mm_storeu_ps(p, a); }
+  // Stores of the lanes in m only (deferred shading's fragment values), as a load, blend and store.
+  static inline __attribute__((always_inline)) void store_f_masked(float* p, std::ptrdiff_t stride, vm m, vf a) { store_f(p, stride, blend_f(m, load_f(p, stride), a)); }
+};
+using NarrowBlock = Block4x1;
+using WideBlock = Block4x1;
 
 }  // namespace tr::sse41

@@ -204,8 +204,11 @@ struct Fragments {
 // Whether the tile is whole blocks wide and high (every tile but, in some frame sizes, those of the
 // last column or row): there the blocks walk_blocks visits never leave it, see walk_blocks. (Tiles
 // start at multiples of 16, so the tile's far edges decide.)
+// (Whole blocks of either shape the walk may take.)
+constexpr int kBlockAlignW = NarrowBlock::kW > WideBlock::kW ? NarrowBlock::kW : WideBlock::kW;
+constexpr int kBlockAlignH = NarrowBlock::kH > WideBlock::kH ? NarrowBlock::kH : WideBlock::kH;
 static inline bool tile_of_whole_blocks(const TileRect& rect) {
-  return ((rect.x1 & (kBlockW - 1)) | (rect.y1 & (kBlockH - 1))) == 0;
+  return ((rect.x1 & (kBlockAlignW - 1)) | (rect.y1 & (kBlockAlignH - 1))) == 0;
 }
 
 // Whether triangle t takes the block path: setup found it `size` (kTriNear or kTriNearTight), it
@@ -267,7 +270,7 @@ static inline vi lane_offsets(const SmallEdges& e, vi ldx, vi ldy) {
 // fragments is `out`'s:
 //   out.block_row(by, fy)                 before the first fragments of a row of blocks (its first
 //                                         pixel row by, fy per lane)
-//   out.block(bx, by, fx, z, pass)        a kBlockW x kBlockH block at pixel (bx, by)
+//   out.block<S>(bx, by, fx, z, pass)     an S::kW x S::kH block at pixel (bx, by)
 //   out.span_row(y, fy)                   before the first fragments of a span (row y, fy of it)
 //   out.span(gx, fx, z, pass)             kLanes pixels of that row from the aligned x = gx
 // (A sink keeps what it needs of the row, its start in the buffers it writes: worked out per lane
@@ -289,11 +292,13 @@ static inline bool box_in_tile(const ScreenTriangle& t, const TileRect& rect, Ti
   return b.y_begin < b.y_end && b.x_lo < b.x_hi;
 }
 
-template <class Out>
-void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect& rect, RasterCounters& counters,
-                 Out& out) {
-  TileBox box;
-  if (!box_in_tile(t, rect, box)) return;
+// walk_blocks with blocks of shape S (NarrowBlock or WideBlock of the ISA: kW x kH pixels, the lane
+// layout, the block loads and stores).
+template <class S, class Out>
+static inline __attribute__((always_inline)) void walk_blocks_of(const ScreenTriangle& t, const RasterTarget& rt,
+                                                                 const TileRect& rect, RasterCounters& counters,
+                                                                 Out& out, const TileBox& box) {
+  constexpr int kBlockW = S::kW, kBlockH = S::kH;
   // (Plain names, not a structured binding: the lambdas below capture them, which C++20 allows but
   // Debian 12's clang 14, the fuzz build's compiler, does not.)
   const int y_begin = box.y_begin, y_end = box.y_end, x_lo = box.x_lo, x_hi = box.x_hi;
@@ -303,13 +308,13 @@ void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect
   const int bx0 = t.bx0, by0 = t.by0;
   const vf dz = vf_set1(t.depth.dx), depth_c = vf_set1(t.depth.c), depth_dy = vf_set1(t.depth.dy);
   uint64_t covered = 0, shaded = 0;
-  // Small triangles: blocks of kBlockW x kBlockH pixels (4 x 4 with 16 lanes), so a triangle of a
-  // few pixels fills lanes instead of leaving most of a 16-pixel row group empty. Coverage per
+  // Small triangles: blocks of kBlockW x kBlockH pixels (4 x 4 or 8 x 2 with 16 lanes), so a
+  // triangle of a few pixels fills lanes instead of leaving most of a 16-pixel row group empty. Coverage per
   // lane from the exact edge functions (top-left rule folded in) in 32-bit integers: relative to
   // the centre of pixel (bx0, by0) every term stays below 2^30, see kNearExtent. The same pixel
   // set as the scanline walk (tests compare them), without its divisions.
   const SmallEdges e = small_edge_functions(t);
-  const vi ldx = block_lane_dx(), ldy = block_lane_dy();
+  const vi ldx = S::lane_dx(), ldy = S::lane_dy();
   const vi lane_e0 = lane_offsets<0>(e, ldx, ldy), lane_e1 = lane_offsets<1>(e, ldx, ldy), lane_e2 = lane_offsets<2>(e, ldx, ldy);
   const std::ptrdiff_t stride = rt.stride;
   // The blocks start at the box's first pixel, moved back when the last would leave the tile
@@ -351,16 +356,16 @@ void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect
   auto draw_block = [&](int bx, int by, vf fx, vf dz_fx, vm inside) __attribute__((always_inline)) {
     covered += static_cast<uint64_t>(m_count(inside));
     const std::size_t at = static_cast<std::size_t>(by) * rt.stride + bx;
-    if (rt.overdraw) store_block_i(rt.overdraw + at, stride, count_lanes(inside, load_block_i(rt.overdraw + at, stride)));
+    if (rt.overdraw) S::store_i(rt.overdraw + at, stride, count_lanes(inside, S::load_i(rt.overdraw + at, stride)));
     const vf z = vf_add(zrow, dz_fx);
-    const vf old_z = load_block_f(rt.depth + at, stride);
+    const vf old_z = S::load_f(rt.depth + at, stride);
     const vm pass = m_and(inside, m_gt_f(z, old_z));
     if constexpr (!Out::kCheap) {
       if (!m_any(pass)) return;
     }
-    store_block_f(rt.depth + at, stride, blend_f(pass, old_z, z));
+    S::store_f(rt.depth + at, stride, blend_f(pass, old_z, z));
     shaded += static_cast<uint64_t>(m_count(pass));
-    out.block(bx, by, fx, z, pass);
+    out.template block<S>(bx, by, fx, z, pass);
   };
   // Boxes one or two blocks wide (nearly every triangle of the meshes and of the 10- and 100-pixel
   // sweeps): a row's blocks unrolled, starting at the box or moved back to end at the tile's edge
@@ -426,6 +431,30 @@ void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect
   }
   counters.pixels_covered += covered;
   counters.pixels_shaded += shaded;
+}
+
+// Where the ISA has two block shapes (AVX-512: 4 x 4 and 8 x 2), a box at least Out::kWideFrom
+// pixels wide and Out::kWideFromHeight high takes the wide one, any other the narrow one. A box 5
+// to 8 pixels wide is then one column of 8 x 2 blocks instead of two of 4 x 4, and a block's rows
+// are two 32-byte loads and stores instead of four of 16: unlit Fillrate/avx512/px:10 12.8 -> 11.6
+// ms (one thread, interleaved, 5 rounds). A sink that leaves values (masked stores, five of them
+// a row for a textured Phong draw) gains only on larger boxes: from 9 x 5 pixels on, spot-1080p's
+// frame 0.922 -> 0.853 ms, FillrateShaded/avx512/px:100 7.36 -> 6.78; with 8 x 2 blocks for every
+// box, FillrateShaded px:10 was 5% slower and Stage/raster/sphere (mostly boxes of 2 or 3 pixels)
+// 13%, from 9 pixels' width at any height sphere 4% (from 9 x 5, 2%).
+template <class Out>
+void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect& rect, RasterCounters& counters,
+                 Out& out) {
+  TileBox box;
+  if (!box_in_tile(t, rect, box)) return;
+  if constexpr (std::is_same_v<NarrowBlock, WideBlock>) {
+    walk_blocks_of<NarrowBlock>(t, rt, rect, counters, out, box);
+  } else {
+    if (box.x_hi - box.x_lo >= Out::kWideFrom && box.y_end - box.y_begin >= Out::kWideFromHeight)
+      walk_blocks_of<WideBlock>(t, rt, rect, counters, out, box);
+    else
+      walk_blocks_of<NarrowBlock>(t, rt, rect, counters, out, box);
+  }
 }
 
 // walk_spans for a triangle that covers the whole tile, when the tile is whole lane groups wide (all
@@ -570,6 +599,7 @@ struct ShadeNow : RowTerms<Mode, Tex, Perspective, PointLights> {
   static constexpr bool kOneColour = Mode == ShadingMode::Unlit && Tex == TexFilter::None;
   static constexpr bool kCheap = kOneColour;
   static constexpr bool kWalkCopies = false;
+  static constexpr int kWideFrom = 5, kWideFromHeight = 1;  // see walk_blocks
   const RasterTarget& rt;
   uint32_t* color_row = nullptr;  // the current span's row, or the current block row's first
   vi one_colour;                  // kOneColour: every fragment's
@@ -589,11 +619,12 @@ struct ShadeNow : RowTerms<Mode, Tex, Perspective, PointLights> {
     color_row = rt.color + static_cast<std::size_t>(by) * rt.stride;
     RowTerms<Mode, Tex, Perspective, PointLights>::block_row(by, fy);
   }
+  template <class S>
   void block(int bx, int, vf fx, vf z, vm pass) {
     uint32_t* color = color_row + bx;
     const vi c = shade(fx, z, pass);
     const std::ptrdiff_t stride = rt.stride;
-    store_block_i(color, stride, blend_i(pass, load_block_i(color, stride), c));
+    S::store_i(color, stride, blend_i(pass, S::load_i(color, stride), c));
   }
   void span_row(int y, float fy) {
     color_row = rt.color + static_cast<std::size_t>(y) * rt.stride;
@@ -637,6 +668,7 @@ template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 struct LeaveValues : RowTerms<Mode, Tex, Perspective, PointLights> {
   using F = Fragments<Mode, Tex, Perspective, PointLights>;
   static constexpr bool kCheap = false;
+  static constexpr int kWideFrom = 9, kWideFromHeight = 5;  // see walk_blocks
   DeferredTile& d;
   const TileRect& rect;
 
@@ -648,14 +680,15 @@ struct LeaveValues : RowTerms<Mode, Tex, Perspective, PointLights> {
     row = tile_row_offset(rect, by);
     RowTerms<Mode, Tex, Perspective, PointLights>::block_row(by, fy);
   }
+  template <class S>
   void block(int bx, int, vf fx, vf z, vm pass) {
     vf v[F::kStored];
     this->values(fx, z, v);
     // The planes' start, read once: every store below may alias d as far as the compiler knows.
     float* const values = d.values + (row + bx);
     uint32_t* const words = d.words + (row + bx);
-    for (int k = 0; k < F::kStored; ++k) store_block_f_masked(values + k * kDeferredPlane, kDeferredTile, pass, v[k]);
-    store_block_i(words, kDeferredTile, blend_i(pass, load_block_i(words, kDeferredTile), vi_set1(kValuesLeft)));
+    for (int k = 0; k < F::kStored; ++k) S::store_f_masked(values + k * kDeferredPlane, kDeferredTile, pass, v[k]);
+    S::store_i(words, kDeferredTile, blend_i(pass, S::load_i(words, kDeferredTile), vi_set1(kValuesLeft)));
   }
 };
 
