@@ -6,7 +6,8 @@
 //   FillrateShaded/<backend>/px:<area>    the same, textured and Phong-lit
 //   Stage/vertex/<model>/<sse2|avx2>, Stage/setup_bin/<model>[/band:0of2][/quad[:avx512]] (quad: four
 //                                         triangles at a time, the avx2 backend's setup; quad:avx512 the
-//                                         avx512 backend's build of it), Stage/raster/<model>/<backend>
+//                                         avx512 backend's build of it), Stage/raster/<model>/<backend>,
+//                                         Stage/cull_bands/<model>/<scalar|avx512> (two bands' cull pass)
 //   Present/spot-console/...              ConsolePresenter::encode on rendered frames
 //   Machine/cross_core_round_trip         the machine itself (bench_machine.cpp)
 // Models and textures are loaded once (a static SceneBuilder) outside every timed region.
@@ -376,6 +377,30 @@ void stage_setup_bin(benchmark::State& state, std::string scene_name, int bands,
   state.counters["bin_entries"] = double(fs.bin_entries);
 }
 
+// The cull pass of a banded frame on two bands, over all the model's triangles (both shares).
+void stage_cull_bands(benchmark::State& state, std::string scene_name, Backend backend) {
+  StageSetup& s = stage(scene_name);
+  if (!backend_supported(backend)) {
+    state.SkipWithError((std::string("this CPU has no ") + backend_name(backend)).c_str());
+    return;
+  }
+  PrimitiveStageParams params = s.primitive;
+  params.band = TileBand{0, 2};
+  params.band_cull = backend_band_cull(backend);
+  const std::size_t tris = s.model->mesh.triangle_count();
+  std::vector<uint32_t> lists[2];
+  FrameStats fs;
+  for (auto _ : state) {
+    fs = FrameStats{};
+    for (std::vector<uint32_t>& l : lists) l.clear();
+    cull_for_bands(params, 0, tris, lists, fs);
+    benchmark::DoNotOptimize(lists[1].data());
+  }
+  using C = benchmark::Counter;
+  state.counters["Mtris/s"] = C(double(tris) * double(state.iterations()) * 1e-6, C::kIsRate);
+  state.counters["listed"] = double(lists[0].size() + lists[1].size());
+}
+
 void stage_raster(benchmark::State& state, std::string scene_name, Backend backend) {
   raster_benchmark(state, stage(scene_name).frame, backend);
 }
@@ -488,6 +513,12 @@ const bool registered = [] {
                                      std::string(scene), 2, setup)
             ->Unit(benchmark::kMillisecond);
       }
+    }
+    for (Backend b : {Backend::Scalar, Backend::Avx512}) {
+      if (!backend_supported(b)) continue;
+      benchmark::RegisterBenchmark(("Stage/cull_bands/" + model + "/" + backend_name(b)).c_str(), stage_cull_bands,
+                                   std::string(scene), b)
+          ->Unit(benchmark::kMicrosecond);
     }
     for (Backend b : backends) {
       benchmark::RegisterBenchmark(("Stage/raster/" + model + "/" + backend_name(b)).c_str(), stage_raster,

@@ -6,6 +6,7 @@
 #include <string_view>
 #include <vector>
 
+#include "pipeline/band_cull.h"
 #include "pipeline/raster.h"
 #include "pipeline/setup_quad.h"
 #include "pipeline/vertex_stage.h"
@@ -22,6 +23,7 @@ std::vector<Backend> supported_backends();                     // scalar first
 RasterTileFn backend_raster_fn(Backend b);                    // requires backend_supported(b)
 VertexKernels backend_vertex_kernels(Backend b);               // the vertex loops that go with it
 SetupQuadFn backend_setup_quad(Backend b);                     // its four-lane setup, or null
+BandCullFn backend_band_cull(Backend b);                       // its banded cull pass, or null
 std::string cpu_isa_summary();                                 // e.g. "sse4.1 avx2 avx512f ..."
 
 }  // namespace tr

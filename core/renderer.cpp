@@ -138,6 +138,7 @@ struct Renderer::Impl {
   RasterTileFn raster = raster_tile_scalar;
   VertexKernels vertex_kernels;
   SetupQuadFn setup_quad = nullptr;
+  BandCullFn band_cull = nullptr;
   WorkerPool pool{1};
 
   std::vector<InstanceWork> instances;
@@ -300,6 +301,7 @@ void Renderer::Impl::prepare(const Scene& scene, const RenderSettings& settings,
     pp.setup.cull = settings.cull;
     pp.setup.perspective = perspective;
     pp.setup_quad = setup_quad;
+    pp.band_cull = band_cull;
     pp.setup.varying_count = L.count;
     pp.guard = guard;
     pp.draw_of_material = w.draw_of_material.data();
@@ -618,6 +620,7 @@ void Renderer::set_backend(Backend b) {
   impl_->raster = backend_raster_fn(b);
   impl_->vertex_kernels = backend_vertex_kernels(b);
   impl_->setup_quad = backend_setup_quad(b);
+  impl_->band_cull = backend_band_cull(b);
 }
 
 void Renderer::set_threads(int threads) {

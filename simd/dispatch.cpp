@@ -69,6 +69,12 @@ SetupQuadFn backend_setup_quad(Backend b) {
   return nullptr;
 }
 
+BandCullFn backend_band_cull(Backend b) {
+  // (AVX-512 only: its gathers, compressed stores and 64-bit lane products. The other backends
+  // run the scalar pass.)
+  return b == Backend::Avx512 ? avx512::band_cull16 : nullptr;
+}
+
 std::string cpu_isa_summary() {
   __builtin_cpu_init();
   std::string s;

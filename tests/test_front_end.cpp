@@ -19,6 +19,7 @@
 #include "pipeline/clip.h"
 #include "pipeline/edge_function.h"
 #include "pipeline/fixed_point.h"
+#include "pipeline/primitive_stage.h"
 #include "pipeline/screen_triangle.h"
 #include "pipeline/setup.h"
 #include "pipeline/setup_quad.h"
@@ -437,6 +438,113 @@ TEST_P(FrontEndSetupQuad, FourAtATimeMatchesSetupTriangleByteForByte) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, FrontEndSetupQuad, ::testing::Values(Backend::Avx2, Backend::Avx512), test::backend_param_name);
+
+// The avx512 backend's cull pass of banded frames (band_cull.h) against the scalar pass: the same
+// lists for every band, entry for entry, and the same counts, over vertices of every outcome
+// (invalid, outside, to be clipped, zero area, either facing, over one, two or many tile rows),
+// for 2 to 17 bands (17: beyond the kernel, all scalar), rows dealt in turn or at random, frames
+// of up to 32 tile rows (the table in registers) and more (gathered), every cull mode, and runs
+// that do not start or end on a multiple of 16.
+TEST(FrontEndBandCull, SixteenAtATimeListsWhatTheScalarPassLists) {
+  if (!backend_supported(Backend::Avx512)) GTEST_SKIP() << "this CPU has no avx512";
+  const BandCullFn wide = backend_band_cull(Backend::Avx512);
+  ASSERT_NE(wide, nullptr);
+  std::mt19937 rng(777);
+  std::size_t groups_listed = 0, entries = 0, tall = 0;
+  uint64_t outcomes[5] = {};  // invalid, outside, degenerate, back-facing, listed
+  for (int round = 0; round < 60; ++round) {
+    const int tile = 16 << (round % 4), height = round % 2 ? 1080 : 300, width = 640;
+    const TileGrid grid(width, height, tile);
+    const int bands = 2 + round % 16;
+    std::vector<uint16_t> rows(static_cast<std::size_t>(grid.tiles_y));
+    for (std::size_t r = 0; r < rows.size(); ++r) rows[r] = static_cast<uint16_t>(round % 3 ? rng() % bands : r % bands);
+    const int vertices = 3000;
+    VertexBuffer vb;
+    vb.outcode.resize(vertices);
+    vb.screen.resize(vertices);
+    std::uniform_int_distribution<int32_t> px(-40 * kSubpixelOne, (width + 40) * kSubpixelOne),
+        py(-40 * kSubpixelOne, (height + 40) * kSubpixelOne), step(-3 * kSubpixelOne, 3 * kSubpixelOne),
+        big(-300 * kSubpixelOne, 300 * kSubpixelOne);
+    for (int v = 0; v < vertices; ++v) {
+      const unsigned kind = rng() % 32;
+      // Clusters of three neighbours (small triangles), some reaching far (over many rows).
+      ProjectedVertex& s = vb.screen[v];
+      if (v % 3 == 0) {  // a cluster of three a triangle's
+        s.x = px(rng);
+        s.y = py(rng);
+      } else {
+        const ProjectedVertex& prev = vb.screen[v - 1];
+        s.x = prev.x + (kind == 9 ? big(rng) : step(rng));
+        s.y = prev.y + (kind == 10 ? big(rng) : step(rng));
+      }
+      s.depth = s.inv_w = 1.0f;
+      // Outside the frame's left or top edge as the position says (so that neighbours share it),
+      // now and then invalid or to be clipped.
+      vb.outcode[v] = (s.x < 0 ? kOutLeft : 0u) | (s.y < 0 ? kOutTop : 0u) |
+                      (kind == 0 ? kVertexInvalid : kind == 1 ? kOutNear : kind == 2 ? kOutGuardLeft : 0u);
+    }
+    Mesh mesh;
+    const std::size_t tris = 2000 + round;
+    for (std::size_t t = 0; t < tris; ++t) {
+      const uint32_t a = 3 * static_cast<uint32_t>(rng() % (vertices / 3 - 3));
+      const bool far = rng() % 64 == 0;  // a few reach another cluster (in a group of 16, a quarter)
+      uint32_t i[3] = {a, a + 1, a + 2 + (far ? 3 * static_cast<uint32_t>(1 + rng() % 2) : 0u)};
+      if (rng() % 16 == 0) i[2] = i[1];  // zero area
+      if (rng() % 2) std::swap(i[1], i[2]);
+      mesh.indices.insert(mesh.indices.end(), i, i + 3);
+    }
+    PrimitiveStageParams p;
+    p.mesh = &mesh;
+    p.vertices = &vb;
+    p.grid = &grid;
+    p.setup.viewport = {width, height};
+    p.setup.cull = round % 5 == 4 ? CullMode::None : round % 5 == 3 ? CullMode::Front : CullMode::Back;
+    p.band = TileBand{0, bands, rows.data()};
+    const std::size_t begin = round % 7, end = tris - round % 5;
+    std::vector<std::vector<uint32_t>> want(static_cast<std::size_t>(bands)), got(static_cast<std::size_t>(bands));
+    FrameStats sw, sg;
+    cull_for_bands(p, begin, end, want.data(), sw);
+    p.band_cull = wide;
+    cull_for_bands(p, begin, end, got.data(), sg);
+    const std::string what = "round " + std::to_string(round) + ", " + std::to_string(bands) + " bands, tile " + std::to_string(tile);
+    for (int b = 0; b < bands; ++b) {
+      ASSERT_EQ(got[b], want[b]) << what << ", band " << b;
+      entries += want[b].size();
+    }
+    EXPECT_EQ(sg.triangles_submitted, sw.triangles_submitted) << what;
+    EXPECT_EQ(sg.dropped_invalid, sw.dropped_invalid) << what;
+    EXPECT_EQ(sg.culled_outside, sw.culled_outside) << what;
+    EXPECT_EQ(sg.dropped_degenerate, sw.dropped_degenerate) << what;
+    EXPECT_EQ(sg.culled_backface, sw.culled_backface) << what;
+    outcomes[0] += sw.dropped_invalid;
+    outcomes[1] += sw.culled_outside;
+    outcomes[2] += sw.dropped_degenerate;
+    outcomes[3] += sw.culled_backface;
+    if (bands <= kBandCullMaxBands) {  // how many groups the kernel lists itself
+      int32_t table[kBandCullMaxRows] = {};
+      for (std::size_t r = 0; r < rows.size(); ++r) table[r] = rows[r];
+      const BandCullInput in{mesh.indices.data(), vb.outcode.data(), vb.screen.data(), table, grid.tiles_y, height,
+                             grid.shift, bands, p.setup.cull == CullMode::Back, p.setup.cull == CullMode::Front};
+      uint32_t lists[kBandCullMaxBands][kBandCullLanes];
+      unsigned count[kBandCullMaxBands];
+      EarlyCounts counts;
+      for (std::size_t t = begin; t + kBandCullLanes <= end; t += kBandCullLanes) groups_listed += wide(in, t, lists, count, counts);
+    }
+    for (std::size_t t = begin; t < end; ++t) {  // triangles over more than two tile rows (the scalar pass's)
+      const ProjectedVertex &a = vb.screen[mesh.indices[3 * t]], &b = vb.screen[mesh.indices[3 * t + 1]],
+                            &c = vb.screen[mesh.indices[3 * t + 2]];
+      const int y0 = std::clamp(first_centre_at_or_after(std::min({a.y, b.y, c.y})), 0, height - 1);
+      const int y1 = std::clamp(first_centre_at_or_after(std::max({a.y, b.y, c.y})), 1, height);
+      if (((y1 - 1) >> grid.shift) > (y0 >> grid.shift) + 1) ++tall;
+    }
+  }
+  EXPECT_GT(tall, 1000u);
+  EXPECT_GT(groups_listed, 3000u);
+  for (int k = 0; k < 4; ++k) EXPECT_GT(outcomes[k], 500u) << "outcome " << k << " too rare to test";
+  EXPECT_GT(entries, 50000u);
+  std::printf("band cull: %zu entries listed, %zu groups listed by the kernel, %zu triangles over 3+ tile rows\n", entries,
+              groups_listed, tall);
+}
 
 }  // namespace
 }  // namespace tr

@@ -288,11 +288,14 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
   else primitive_loop<false>(p, tri_begin, tri_end, out);
 }
 
-void cull_for_bands(const PrimitiveStageParams& p, std::size_t tri_begin, std::size_t tri_end,
-                    std::vector<uint32_t>* lists, FrameStats& st) {
+namespace {
+
+// cull_for_bands one triangle at a time, over [tri_begin, tri_end). (A loop of its own: as a
+// lambda called per triangle, Stage/cull_bands/bunny/scalar took 696 us instead of 354.)
+void cull_listing(const PrimitiveStageParams& p, std::size_t tri_begin, std::size_t tri_end, std::vector<uint32_t>* lists,
+                  EarlyTests& early) {
   const uint32_t* indices = p.mesh->indices.data();
   const ProjectedVertex* screen = p.vertices->screen.data();
-  EarlyTests early{p.vertices->outcode.data(), screen, p.setup.cull == CullMode::Back, p.setup.cull == CullMode::Front};
   const int height = p.setup.viewport.height, shift = p.grid->shift;
   const int bands = p.band.count;
   for (std::size_t tri = tri_begin; tri < tri_end; ++tri) {
@@ -324,6 +327,40 @@ void cull_for_bands(const PrimitiveStageParams& p, std::size_t tri_begin, std::s
       ++listed;
     }
   }
+}
+
+}  // namespace
+
+void cull_for_bands(const PrimitiveStageParams& p, std::size_t tri_begin, std::size_t tri_end,
+                    std::vector<uint32_t>* lists, FrameStats& st) {
+  EarlyTests early{p.vertices->outcode.data(), p.vertices->screen.data(), p.setup.cull == CullMode::Back,
+                   p.setup.cull == CullMode::Front};
+  const int bands = p.band.count, rows = p.grid->tiles_y;
+  std::size_t tri = tri_begin;
+  // Sixteen at a time where the backend has the kernel (band_cull.h), a group it declines one at a
+  // time. Stage/cull_bands/bunny: 354 us one at a time, 195 us sixteen (one thread, the whole
+  // model).
+  if (p.band_cull && bands <= kBandCullMaxBands && rows <= kBandCullMaxRows) {
+    int32_t band_of_row[kBandCullMaxRows];
+    for (int r = 0; r < std::max(rows, 32); ++r) band_of_row[r] = r < rows ? p.band.band_of(r) : 0;
+    const BandCullInput in{p.mesh->indices.data(), early.outcodes, early.screen, band_of_row, rows,
+                           p.setup.viewport.height, p.grid->shift, bands, early.cull_back, early.cull_front};
+    EarlyCounts counts;
+    uint32_t group[kBandCullMaxBands][kBandCullLanes];
+    unsigned group_count[kBandCullMaxBands];
+    for (; tri + kBandCullLanes <= tri_end; tri += kBandCullLanes) {
+      if (p.band_cull(in, tri, group, group_count, counts)) {
+        for (int b = 0; b < bands; ++b) lists[b].insert(lists[b].end(), group[b], group[b] + group_count[b]);
+      } else {
+        cull_listing(p, tri, tri + kBandCullLanes, lists, early);
+      }
+    }
+    early.invalid += counts.invalid;
+    early.outside += counts.outside;
+    early.degenerate += counts.degenerate;
+    early.backface += counts.backface;
+  }
+  cull_listing(p, tri, tri_end, lists, early);
   st.triangles_submitted += tri_end - tri_begin;
   early.add_to(st);
 }

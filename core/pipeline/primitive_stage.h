@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "pipeline/band_cull.h"
 #include "pipeline/frame_stats.h"
 #include "pipeline/setup_quad.h"
 #include "pipeline/tile_bins.h"
@@ -41,6 +42,8 @@ struct PrimitiveStageParams {
   // (triangle index | flags) instead of the triangles [tri_begin, tri_end), without repeating
   // the tests cull_for_bands made.
   const uint32_t* listed = nullptr;
+  // When set, cull_for_bands takes whole groups of 16 triangles through it (band_cull.h).
+  BandCullFn band_cull = nullptr;
 };
 
 // Bytes each ScreenTriangle of these draws takes in an arena (its varyings, and the face lighting
