@@ -350,6 +350,7 @@ void stage_setup_bin(benchmark::State& state, std::string scene_name, int bands,
     return;
   }
   params.setup_quad = backend_setup_quad(setup);
+  params.band_cull = backend_band_cull(setup);
   std::vector<std::vector<uint32_t>> lists(n * n);  // lists[share * n + band]
   for (std::size_t share = 1; share < n; ++share) {
     cull_for_bands(params, tris * share / n, tris * (share + 1) / n, &lists[share * n], fs);

@@ -79,6 +79,26 @@ bool band_cull16(const BandCullInput& in, std::size_t tri, uint32_t (*lists)[kBa
   const __mmask16 backface = faced & static_cast<__mmask16>((in.cull_back ? positive : 0) | (in.cull_front ? negative : 0));
   const __mmask16 setup = static_cast<__mmask16>(faced & ~backface);
 
+  const __m512i index = _mm512_add_epi32(_mm512_set1_epi32(static_cast<int32_t>(tri)),
+                                         _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15));
+  const __m512i clip_index = _mm512_mask_or_epi32(index, clip, index, _mm512_set1_epi32(static_cast<int32_t>(kListedClip)));
+  const __m512i counted_flag = _mm512_set1_epi32(static_cast<int32_t>(kListedCounted));
+  auto add_counts = [&] {
+    counts.invalid += static_cast<unsigned>(__builtin_popcount(invalid));
+    counts.outside += static_cast<unsigned>(__builtin_popcount(outside));
+    counts.degenerate += static_cast<unsigned>(__builtin_popcount(degenerate));
+    counts.backface += static_cast<unsigned>(__builtin_popcount(backface));
+  };
+  // (Lists compressed in a register and stored whole, each having room for 16: with a compressing
+  // store to memory, Stage/cull_bands/bunny/avx512 took 213 us instead of 202.)
+  if (in.bands == 1) {  // every triangle to set up or to clip is the one band's, and it counts them
+    const __mmask16 listed = static_cast<__mmask16>(setup | clip);
+    _mm512_storeu_si512(lists[0], _mm512_maskz_compress_epi32(listed, _mm512_or_si512(clip_index, counted_flag)));
+    count[0] = static_cast<unsigned>(__builtin_popcount(listed));
+    add_counts();
+    return true;
+  }
+
   // The tile rows of the pixel rows [row0, row1) setup will give a triangle: tr0 and tr1, as
   // cull_for_bands finds them (first_centre_at_or_after: (y + 127) >> 8).
   const __m512i round = _mm512_set1_epi32(kSubpixelOne - kSubpixelHalf - 1);
@@ -106,25 +126,16 @@ bool band_cull16(const BandCullInput& in, std::size_t tri, uint32_t (*lists)[kBa
 
   // Each band's entries: every triangle to clip (band 0 counts it), and every one to set up that
   // has a row in the band (counted by the band of its first row).
-  const __m512i index = _mm512_add_epi32(_mm512_set1_epi32(static_cast<int32_t>(tri)),
-                                         _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15));
-  const __m512i clip_index = _mm512_mask_or_epi32(index, clip, index, _mm512_set1_epi32(static_cast<int32_t>(kListedClip)));
-  const __m512i counted_flag = _mm512_set1_epi32(static_cast<int32_t>(kListedCounted));
   for (int band = 0; band < in.bands; ++band) {
     const __m512i which = _mm512_set1_epi32(band);
     const __mmask16 first = _mm512_mask_cmpeq_epi32_mask(setup, band0, which);
     const __mmask16 second = _mm512_mask_cmpeq_epi32_mask(two_rows, band1, which);
     const __mmask16 counted = band == 0 ? static_cast<__mmask16>(first | clip) : first;
     const __mmask16 listed = static_cast<__mmask16>(first | second | clip);
-    // (Compressed in a register and stored whole, the list having room for 16: with a compressing
-    // store to memory, Stage/cull_bands/bunny/avx512 took 213 us instead of 202.)
     _mm512_storeu_si512(lists[band], _mm512_maskz_compress_epi32(listed, _mm512_mask_or_epi32(clip_index, counted, clip_index, counted_flag)));
     count[band] = static_cast<unsigned>(__builtin_popcount(listed));
   }
-  counts.invalid += static_cast<unsigned>(__builtin_popcount(invalid));
-  counts.outside += static_cast<unsigned>(__builtin_popcount(outside));
-  counts.degenerate += static_cast<unsigned>(__builtin_popcount(degenerate));
-  counts.backface += static_cast<unsigned>(__builtin_popcount(backface));
+  add_counts();
   return true;
 }
 

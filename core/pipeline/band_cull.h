@@ -4,7 +4,8 @@
 // For a group of 16 triangles it decides what cull_for_bands decides for each, in the same order
 // (invalid, outside, to be clipped, zero area, facing), and lists them for the bands exactly as it
 // does, each band's list in triangle order; a group it cannot list that way (a triangle to set up
-// whose rows reach more than two tile rows) it leaves to the scalar pass. Every band of a banded
+// whose rows reach more than two tile rows) it leaves to the scalar pass. With one band it lists
+// what passes the early tests of an unbanded frame (run_primitive_stage). Every band of a banded
 // frame runs the pass over its share of the triangles before it sets up any, so on two threads
 // the pass is a fixed part of each band's frame: bunny-1080p's about 0.2 of 1.35 ms before it.
 #include <cstddef>

@@ -276,6 +276,42 @@ void primitive_loop(const PrimitiveStageParams& p, std::size_t tri_begin, std::s
   st.full_tile_entries += em.bin_stats.full_tiles;
 }
 
+
+// The band_cull kernel's input for p's triangles, with `bands` bands dealt by band_of_row.
+BandCullInput band_cull_input(const PrimitiveStageParams& p, const EarlyTests& early, const int32_t* band_of_row, int bands) {
+  return {p.mesh->indices.data(), early.outcodes, early.screen, band_of_row, p.grid->tiles_y, p.setup.viewport.height,
+          p.grid->shift, bands, early.cull_back, early.cull_front};
+}
+
+// The triangles [tri_begin, tri_end) of an unbanded frame that pass the early tests, listed at
+// `listed` as cull_for_bands lists them for one band (kListedCounted, and kListedClip for those
+// to clip), sixteen at a time by p.band_cull; returns how many. `listed` has room for the
+// triangles and 16 more.
+std::size_t list_passing(const PrimitiveStageParams& p, std::size_t tri_begin, std::size_t tri_end, uint32_t* listed,
+                         EarlyTests& early) {
+  const BandCullInput in = band_cull_input(p, early, nullptr, 1);
+  EarlyCounts counts;
+  unsigned count = 0;
+  std::size_t n = 0, tri = tri_begin;
+  for (; tri + kBandCullLanes <= tri_end; tri += kBandCullLanes) {
+    p.band_cull(in, tri, reinterpret_cast<uint32_t(*)[kBandCullLanes]>(listed + n), &count, counts);  // (one band: never declines)
+    n += count;
+  }
+  early.invalid += counts.invalid;
+  early.outside += counts.outside;
+  early.degenerate += counts.degenerate;
+  early.backface += counts.backface;
+  const uint32_t* indices = p.mesh->indices.data();
+  for (; tri < tri_end; ++tri) {
+    uint32_t any_out = 0;
+    int64_t area2 = 0;
+    const EarlyFate fate = early.test(indices[3 * tri], indices[3 * tri + 1], indices[3 * tri + 2], any_out, area2);
+    if (fate == EarlyFate::Setup || fate == EarlyFate::Clip)
+      listed[n++] = static_cast<uint32_t>(tri) | kListedCounted | (fate == EarlyFate::Clip ? kListedClip : 0u);
+  }
+  return n;
+}
+
 }  // namespace
 
 void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, std::size_t tri_end, PrimitiveOutput& out) {
@@ -284,8 +320,27 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
   const VertexBuffer& vb = *p.vertices;
   const bool quads = p.setup_quad && !p.flat_lighting && !p.wireframe && vb.var_count == p.layout.count &&
                      vb.var.size() < (std::size_t{1} << 31);
-  if (quads) primitive_loop<true>(p, tri_begin, tri_end, out);
-  else primitive_loop<false>(p, tri_begin, tri_end, out);
+  if (!quads) {
+    primitive_loop<false>(p, tri_begin, tri_end, out);
+  } else if (!p.band_cull || p.listed || p.band.count != 1) {
+    primitive_loop<true>(p, tri_begin, tri_end, out);
+  } else {
+    // The early tests sixteen at a time first (the band_cull kernel on one band), a block of
+    // triangles at a time, then the stage over the block's list. One thread, avx512:
+    // Stage/setup_bin/bunny/quad:avx512 0.99 -> 0.85 ms, sphere 10.0 -> 9.5; frames: bunny-1080p
+    // 2.43 -> 2.28, sphere-1m 15.98 -> 15.57 (two threads 9.39 -> 9.10).
+    constexpr std::size_t kBlock = 1024;
+    uint32_t listed[kBlock + kBandCullLanes];
+    EarlyTests early{vb.outcode.data(), vb.screen.data(), p.setup.cull == CullMode::Back, p.setup.cull == CullMode::Front};
+    PrimitiveStageParams over_list = p;
+    over_list.listed = listed;
+    for (std::size_t block = tri_begin; block < tri_end; block += kBlock) {
+      const std::size_t n = list_passing(p, block, std::min(tri_end, block + kBlock), listed, early);
+      primitive_loop<true>(over_list, 0, n, out);
+    }
+    out.stats->triangles_submitted += tri_end - tri_begin;
+    early.add_to(*out.stats);
+  }
 }
 
 namespace {
@@ -343,8 +398,7 @@ void cull_for_bands(const PrimitiveStageParams& p, std::size_t tri_begin, std::s
   if (p.band_cull && bands <= kBandCullMaxBands && rows <= kBandCullMaxRows) {
     int32_t band_of_row[kBandCullMaxRows];
     for (int r = 0; r < std::max(rows, 32); ++r) band_of_row[r] = r < rows ? p.band.band_of(r) : 0;
-    const BandCullInput in{p.mesh->indices.data(), early.outcodes, early.screen, band_of_row, rows,
-                           p.setup.viewport.height, p.grid->shift, bands, early.cull_back, early.cull_front};
+    const BandCullInput in = band_cull_input(p, early, band_of_row, bands);
     EarlyCounts counts;
     uint32_t group[kBandCullMaxBands][kBandCullLanes];
     unsigned group_count[kBandCullMaxBands];

@@ -42,7 +42,8 @@ struct PrimitiveStageParams {
   // (triangle index | flags) instead of the triangles [tri_begin, tri_end), without repeating
   // the tests cull_for_bands made.
   const uint32_t* listed = nullptr;
-  // When set, cull_for_bands takes whole groups of 16 triangles through it (band_cull.h).
+  // When set, cull_for_bands takes whole groups of 16 triangles through it (band_cull.h), and so
+  // do the early tests of the stage over triangles (not `listed`) where it sets up four at a time.
   BandCullFn band_cull = nullptr;
 };
 
