@@ -442,9 +442,9 @@ INSTANTIATE_TEST_SUITE_P(Backends, FrontEndSetupQuad, ::testing::Values(Backend:
 // The avx512 backend's cull pass of banded frames (band_cull.h) against the scalar pass: the same
 // lists for every band, entry for entry, and the same counts, over vertices of every outcome
 // (invalid, outside, to be clipped, zero area, either facing, over one, two or many tile rows),
-// for 2 to 17 bands (17: beyond the kernel, all scalar), rows dealt in turn or at random, frames
-// of up to 32 tile rows (the table in registers) and more (gathered), every cull mode, and runs
-// that do not start or end on a multiple of 16.
+// for 1 to 17 bands (1: an unbanded frame's list; 17: beyond the kernel, all scalar), rows dealt
+// in turn or at random, frames of up to 32 tile rows (the table in registers) and more (gathered),
+// every cull mode, and runs that do not start or end on a multiple of 16.
 TEST(FrontEndBandCull, SixteenAtATimeListsWhatTheScalarPassLists) {
   if (!backend_supported(Backend::Avx512)) GTEST_SKIP() << "this CPU has no avx512";
   const BandCullFn wide = backend_band_cull(Backend::Avx512);
@@ -455,7 +455,7 @@ TEST(FrontEndBandCull, SixteenAtATimeListsWhatTheScalarPassLists) {
   for (int round = 0; round < 60; ++round) {
     const int tile = 16 << (round % 4), height = round % 2 ? 1080 : 300, width = 640;
     const TileGrid grid(width, height, tile);
-    const int bands = 2 + round % 16;
+    const int bands = 1 + round % 17;
     std::vector<uint16_t> rows(static_cast<std::size_t>(grid.tiles_y));
     for (std::size_t r = 0; r < rows.size(); ++r) rows[r] = static_cast<uint16_t>(round % 3 ? rng() % bands : r % bands);
     const int vertices = 3000;
