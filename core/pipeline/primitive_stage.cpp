@@ -48,6 +48,13 @@ struct EarlyTests {
     return EarlyFate::Setup;
   }
 
+  void add(const EarlyCounts& c) {  // what a band_cull kernel counted
+    invalid += c.invalid;
+    outside += c.outside;
+    degenerate += c.degenerate;
+    backface += c.backface;
+  }
+
   void add_to(FrameStats& st) const {
     st.dropped_invalid += invalid;
     st.culled_outside += outside;
@@ -276,7 +283,6 @@ void primitive_loop(const PrimitiveStageParams& p, std::size_t tri_begin, std::s
   st.full_tile_entries += em.bin_stats.full_tiles;
 }
 
-
 // The band_cull kernel's input for p's triangles, with `bands` bands dealt by band_of_row.
 BandCullInput band_cull_input(const PrimitiveStageParams& p, const EarlyTests& early, const int32_t* band_of_row, int bands) {
   return {p.mesh->indices.data(), early.outcodes, early.screen, band_of_row, p.grid->tiles_y, p.setup.viewport.height,
@@ -294,13 +300,11 @@ std::size_t list_passing(const PrimitiveStageParams& p, std::size_t tri_begin, s
   unsigned count = 0;
   std::size_t n = 0, tri = tri_begin;
   for (; tri + kBandCullLanes <= tri_end; tri += kBandCullLanes) {
-    p.band_cull(in, tri, reinterpret_cast<uint32_t(*)[kBandCullLanes]>(listed + n), &count, counts);  // (one band: never declines)
+    // (One band: the kernel never declines, and writes 16 entries at listed + n.)
+    p.band_cull(in, tri, reinterpret_cast<uint32_t(*)[kBandCullLanes]>(listed + n), &count, counts);
     n += count;
   }
-  early.invalid += counts.invalid;
-  early.outside += counts.outside;
-  early.degenerate += counts.degenerate;
-  early.backface += counts.backface;
+  early.add(counts);
   const uint32_t* indices = p.mesh->indices.data();
   for (; tri < tri_end; ++tri) {
     uint32_t any_out = 0;
@@ -409,10 +413,7 @@ void cull_for_bands(const PrimitiveStageParams& p, std::size_t tri_begin, std::s
         cull_listing(p, tri, tri + kBandCullLanes, lists, early);
       }
     }
-    early.invalid += counts.invalid;
-    early.outside += counts.outside;
-    early.degenerate += counts.degenerate;
-    early.backface += counts.backface;
+    early.add(counts);
   }
   cull_listing(p, tri, tri_end, lists, early);
   st.triangles_submitted += tri_end - tri_begin;
