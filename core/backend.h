@@ -23,7 +23,7 @@ std::vector<Backend> supported_backends();                     // scalar first
 RasterTileFn backend_raster_fn(Backend b);                    // requires backend_supported(b)
 VertexKernels backend_vertex_kernels(Backend b);               // the vertex loops that go with it
 SetupQuadFn backend_setup_quad(Backend b);                     // its four-lane setup, or null
-BandCullFn backend_band_cull(Backend b);                       // its banded cull pass, or null
+BandCullFn backend_band_cull(Backend b);                       // its first tests 16 at a time, or null
 std::string cpu_isa_summary();                                 // e.g. "sse4.1 avx2 avx512f ..."
 
 }  // namespace tr

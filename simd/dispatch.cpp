@@ -70,8 +70,9 @@ SetupQuadFn backend_setup_quad(Backend b) {
 }
 
 BandCullFn backend_band_cull(Backend b) {
-  // (AVX-512 only: its gathers, compressed stores and 64-bit lane products. The other backends
-  // run the scalar pass.)
+  // (AVX-512 only: built for AVX2, two halves of eight lanes, the same pass took 305 us against the
+  // scalar one's 356 on bunny and was 16% slower on sphere, performance log "Session 19". The other
+  // backends run the scalar pass.)
   return b == Backend::Avx512 ? avx512::band_cull16 : nullptr;
 }
 
