@@ -27,14 +27,19 @@ constexpr uint32_t kPrefetchAhead = 16;
 static_assert(kNearExtent == 64 * kSubpixelOne);
 
 // Where a pixel costs almost nothing (unlit, untextured), visiting every block of the box (a right
-// triangle leaves half of them empty) costs more than the span walk from much smaller sizes on:
-// there the block path ends at 8 pixels (kTriNearTight). Measured on the Fillrate sweep (unlit),
-// 64 -> 8 pixels: 500-pixel triangles 6.21 -> 3.65 ms per frame (AVX2; SSE4.1 13.8 -> 5.96,
-// AVX-512 4.52 -> 3.16). Shaded and textured triangles keep 64: their blocks fill lanes better than
-// spans do, and the 8-pixel limit took spot-1080p (Phong, textured) from 1.39 to 1.91 ms on one
+// triangle leaves half of them empty) costs more than the span walk from smaller sizes on than for
+// shaded pixels: there the block path ends at 16 pixels' reach (kTriNear16), or 32 (kTriNear32)
+// with AVX-512's 16 lanes, whose spans fill fewer lanes. Unlit Fillrate sweep, one thread, pinned,
+// medians of 5 against the earlier limit of 8 pixels: AVX2 px:50 6.21 -> 4.56 ms a frame, px:100
+// 4.29 -> 3.67; AVX-512 px:50 5.95 -> 3.61, px:100 4.10 -> 2.49, px:250 2.63 -> 2.05, px:500
+// 1.98 -> 1.65; 10 and 25 pixels unchanged (SSE4.1, also 16: px:50 -6%, px:100 +2%). 32 pixels
+// for AVX2 made px:250 8% and px:500 22% slower (SSE4.1 17% and 28%). Shaded and textured triangles keep 64: their blocks fill lanes better than
+// spans do, and an 8-pixel limit took spot-1080p (Phong, textured) from 1.39 to 1.91 ms on one
 // thread. kBlockPathSize: the size flag a triangle of such a draw needs for the block path.
 template <ShadingMode Mode, TexFilter Tex>
-constexpr uint8_t kBlockPathSize = Mode == ShadingMode::Unlit && Tex == TexFilter::None ? kTriNearTight : kTriNear;
+constexpr uint8_t kBlockPathSize = Mode != ShadingMode::Unlit || Tex != TexFilter::None ? kTriNear
+                                   : kLanes >= 16                                        ? kTriNear32
+                                                                                         : kTriNear16;
 
 static inline int imin(int a, int b) { return a < b ? a : b; }
 static inline int imax(int a, int b) { return a > b ? a : b; }
@@ -211,7 +216,7 @@ static inline bool tile_of_whole_blocks(const TileRect& rect) {
   return ((rect.x1 & (kBlockAlignW - 1)) | (rect.y1 & (kBlockAlignH - 1))) == 0;
 }
 
-// Whether triangle t takes the block path: setup found it `size` (kTriNear or kTriNearTight), it
+// Whether triangle t takes the block path: setup found it `size` (kTriNear, kTriNear16 or kTriNear32), it
 // does not cover the whole tile, and the tile is whole blocks.
 static inline bool takes_blocks(const ScreenTriangle& t, const TileRect& rect, bool full_tile, uint8_t size) {
   return !full_tile && (t.flags & size) != 0 && tile_of_whole_blocks(rect);

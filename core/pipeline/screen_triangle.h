@@ -40,10 +40,11 @@ static_assert(sizeof(ScreenTriangle) == 48);
 // kTriNear: v1 and v2 lie within kNearExtent fixed-point units (64 pixels) of v0 in x and at most
 // that far below it, so the edge functions over its box fit 32 bits (the block walk's SmallEdges).
 inline constexpr uint8_t kTriNear = 1;
-inline constexpr uint8_t kTriNearTight = 2;     // the same within kNearTightExtent (8 pixels)
+inline constexpr uint8_t kTriNear16 = 2;       // the same within kNear16Extent (16 pixels)
 inline constexpr uint8_t kTriFewPixels = 4;     // kTriNear, and an area of at most kFewPixels pixels
 inline constexpr uint8_t kTriPositiveArea = 8;  // kTriNear, and signed_area2 > 0 (clockwise in the image)
-inline constexpr int32_t kNearExtent = 64 * kSubpixelOne, kNearTightExtent = 8 * kSubpixelOne;
+inline constexpr uint8_t kTriNear32 = 16;       // the same within kNear32Extent (32 pixels)
+inline constexpr int32_t kNearExtent = 64 * kSubpixelOne, kNear16Extent = 16 * kSubpixelOne, kNear32Extent = 32 * kSubpixelOne;
 inline constexpr int64_t kFewPixels = 256;
 inline constexpr int64_t kFewPixelsArea2 = 2 * kFewPixels * kSubpixelOne * kSubpixelOne;  // as signed_area2 measures it
 
