@@ -717,15 +717,20 @@ struct LeaveNumber {
 };
 
 // Which deferred triangles leave their number (on spans) rather than their values (on blocks):
-// those of more than kFewPixels (256) pixels (setup's kTriFewPixels), or beyond the block path's
+// those of more than 256 pixels (setup's kTriArea256; 512 with AVX-512, kTriArea512), or beyond the block path's
 // kNearExtent, or in a tile that is not whole blocks (at the frame's edge). A pixel of a triangle
 // that leaves values costs a few masked stores; one that leaves its number costs, when shaded, a
 // share of a look-up of the triangle's planes for each row group it has pixels in, which only large
 // triangles make small. Interleaved runs against leaving values up to 32 pixels' extent (one
 // thread): FillrateShaded/avx2/px:500 11.0 -> 8.4 ms, avx512 7.6 -> 6.2, spot-1080p and quads-64
-// unchanged; a limit of 128 pixels cost spot-1080p 5-8%.
+// unchanged; a limit of 128 pixels cost spot-1080p 5-8%. AVX-512's 16 lanes leave values more
+// cheaply (a block's masked stores are 16 pixels'), and there 512 pixels took spot-1080p's frame
+// from 0.856 to 0.797 ms (one thread, pinned, medians of 3; 1024: 0.801, 2048: 0.811) and
+// FillrateShaded/avx512/px:500 4.49 -> 4.28; for AVX2 it was 4% faster on spot but made px:500
+// 22% slower (SSE4.1 the same), so they keep 256.
+constexpr uint8_t kLeavesValuesArea = kLanes >= 16 ? kTriArea512 : kTriArea256;
 static inline bool leaves_number(const ScreenTriangle& t, const TileRect& rect, bool full_tile) {
-  return !takes_blocks(t, rect, full_tile, kTriNear) || (t.flags & kTriFewPixels) == 0;
+  return !takes_blocks(t, rect, full_tile, kTriNear) || (t.flags & kLeavesValuesArea) == 0;
 }
 
 // shade_deferred's pass over the tile; Clearing: the tile's colour has not been written since its

@@ -186,12 +186,15 @@ unsigned setup_quad(const SetupQuadSource& src, const SetupQuad& q, std::byte* o
   const __m128i near = _mm_cmpgt_epi32(_mm_set1_epi32(kNearExtent + 1), reach);  // reach <= kNearExtent
   const __m128i near16 = _mm_cmpgt_epi32(_mm_set1_epi32(kNear16Extent + 1), reach);
   const __m128i near32 = _mm_cmpgt_epi32(_mm_set1_epi32(kNear32Extent + 1), reach);
-  const __m128i few = _mm_cmpgt_epi32(_mm_set1_epi32(static_cast<int32_t>(kFewPixelsArea2) + 1), _mm_abs_epi32(area2));
+  const __m128i abs_area2 = _mm_abs_epi32(area2);
+  const __m128i area256 = _mm_cmpgt_epi32(_mm_set1_epi32(static_cast<int32_t>(kArea256Area2) + 1), abs_area2);
+  const __m128i area512 = _mm_cmpgt_epi32(_mm_set1_epi32(static_cast<int32_t>(kArea512Area2) + 1), abs_area2);
   const __m128i positive = _mm_cmpgt_epi32(area2, zero);
   auto flag_if = [](__m128i m, int flag) { return _mm_and_si128(m, _mm_set1_epi32(flag)); };
   const __m128i size_flags =
       _mm_and_si128(near, _mm_or_si128(_mm_or_si128(_mm_set1_epi32(kTriNear), _mm_or_si128(flag_if(near16, kTriNear16), flag_if(near32, kTriNear32))),
-                                       _mm_or_si128(flag_if(few, kTriFewPixels), flag_if(positive, kTriPositiveArea))));
+                                       _mm_or_si128(_mm_or_si128(flag_if(area256, kTriArea256), flag_if(area512, kTriArea512)),
+                                                    flag_if(positive, kTriPositiveArea))));
 
   // The headers as three rows of four 32-bit values per lane: x0 x1 x2 y0 | y1 y2 (bx0, by0)
   // (bx1, by1) | (draw, plane count, flags) and the depth plane.

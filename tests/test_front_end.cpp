@@ -303,9 +303,9 @@ uint8_t spelled_out_size_flags(const ScreenTriangle& t) {
   for (int i = 1; i < 3; ++i) reach = std::max({reach, std::abs(int64_t{t.x[i]} - t.x[0]), int64_t{t.y[i]} - t.y[0]});
   if (reach > 64 * kSubpixelOne) return 0;
   const int64_t area2 = (int64_t{t.x[1]} - t.x[0]) * (int64_t{t.y[2]} - t.y[0]) - (int64_t{t.x[2]} - t.x[0]) * (int64_t{t.y[1]} - t.y[0]);
-  const int64_t few = 2 * 256 * kSubpixelOne * kSubpixelOne;  // twice 256 pixels
+  const int64_t pixels256 = 2 * 256 * kSubpixelOne * kSubpixelOne;  // twice 256 pixels
   return static_cast<uint8_t>(kTriNear | (reach <= 16 * kSubpixelOne ? kTriNear16 : 0) | (reach <= 32 * kSubpixelOne ? kTriNear32 : 0) |
-                              (std::abs(area2) <= few ? kTriFewPixels : 0) |
+                              (std::abs(area2) <= pixels256 ? kTriArea256 : 0) | (std::abs(area2) <= 2 * pixels256 ? kTriArea512 : 0) |
                               (area2 > 0 ? kTriPositiveArea : 0));
 }
 
@@ -326,7 +326,7 @@ TEST_P(FrontEndSetupQuad, FourAtATimeMatchesSetupTriangleByteForByte) {
       mid(-40 * kSubpixelOne, 40 * kSubpixelOne), far(-20000 * kSubpixelOne, 20000 * kSubpixelOne);
   std::uniform_real_distribution<float> val(-4.0f, 4.0f), w(0.01f, 10.0f);
   int checked = 0, dropped_box = 0, dropped_near = 0, dropped_far = 0;
-  int sizes[32] = {};  // kept triangles by their size flags
+  int sizes[64] = {};  // kept triangles by their size flags
   for (int round = 0; round < 24; ++round) {
     const int var_count = round % (kMaxAttributePlanes + 1);  // 0 to 11
     const bool perspective = round % 3 != 2;
@@ -418,7 +418,7 @@ TEST_P(FrontEndSetupQuad, FourAtATimeMatchesSetupTriangleByteForByte) {
                                                      << var_count << " varyings";
         const ScreenTriangle& kept_t = *reinterpret_cast<const ScreenTriangle*>(one);
         ASSERT_EQ(kept_t.flags, spelled_out_size_flags(kept_t)) << "round " << round << ", quad " << n << ", lane " << l;
-        ++sizes[kept_t.flags & 31];
+        ++sizes[kept_t.flags & 63];
         at += bytes;
         ++checked;
       }
@@ -428,15 +428,17 @@ TEST_P(FrontEndSetupQuad, FourAtATimeMatchesSetupTriangleByteForByte) {
   EXPECT_GT(dropped_box, 2000);
   EXPECT_GT(dropped_near, 2000);
   EXPECT_GT(dropped_far, 200);
-  // Every kind of size seen: far; near, few pixels, either sign, within 16, 32 or 64 pixels; near
-  // with more pixels.
+  // Every kind of size seen, of either sign: far; within 16, 32 or 64 pixels with at most 256
+  // pixels; within 32 or 64 with 257 to 512 pixels, and with more (within 32 pixels, more than
+  // 512 is a near-right triangle, rarer in this soup).
   EXPECT_GT(sizes[0], 1000);
-  const int near16 = kTriNear | kTriNear16 | kTriNear32, near32 = kTriNear | kTriNear32;
-  for (const int reach : {near16, near32, int{kTriNear}}) {
-    for (const int f : {reach | kTriFewPixels, reach | kTriFewPixels | kTriPositiveArea}) EXPECT_GT(sizes[f], 100) << "flags " << f;
+  const int near16 = kTriNear | kTriNear16 | kTriNear32, near32 = kTriNear | kTriNear32, area256 = kTriArea256 | kTriArea512;
+  for (const int f : {near16 | area256, near32 | area256, kTriNear | area256, near32 | kTriArea512, kTriNear | kTriArea512, near32,
+                      int{kTriNear}}) {
+    const int least = f == near32 ? 10 : 100;
+    EXPECT_GT(sizes[f], least) << "flags " << f;
+    EXPECT_GT(sizes[f | kTriPositiveArea], least) << "flags " << (f | kTriPositiveArea);
   }
-  for (const int f : {near32, near32 | kTriPositiveArea, int{kTriNear}, kTriNear | kTriPositiveArea})
-    EXPECT_GT(sizes[f], 100) << "flags " << f;
   std::printf("four at a time: %d kept, %d dropped (%d empty boxes, %d probed near, %d probed far)\n", checked,
               dropped_box + dropped_near + dropped_far, dropped_box, dropped_near, dropped_far);
 }

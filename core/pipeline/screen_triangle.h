@@ -41,12 +41,13 @@ static_assert(sizeof(ScreenTriangle) == 48);
 // that far below it, so the edge functions over its box fit 32 bits (the block walk's SmallEdges).
 inline constexpr uint8_t kTriNear = 1;
 inline constexpr uint8_t kTriNear16 = 2;       // the same within kNear16Extent (16 pixels)
-inline constexpr uint8_t kTriFewPixels = 4;     // kTriNear, and an area of at most kFewPixels pixels
+inline constexpr uint8_t kTriArea256 = 4;       // kTriNear, and an area of at most 256 pixels
 inline constexpr uint8_t kTriPositiveArea = 8;  // kTriNear, and signed_area2 > 0 (clockwise in the image)
 inline constexpr uint8_t kTriNear32 = 16;       // the same within kNear32Extent (32 pixels)
+inline constexpr uint8_t kTriArea512 = 32;      // kTriNear, and an area of at most 512 pixels
 inline constexpr int32_t kNearExtent = 64 * kSubpixelOne, kNear16Extent = 16 * kSubpixelOne, kNear32Extent = 32 * kSubpixelOne;
-inline constexpr int64_t kFewPixels = 256;
-inline constexpr int64_t kFewPixelsArea2 = 2 * kFewPixels * kSubpixelOne * kSubpixelOne;  // as signed_area2 measures it
+// Those areas as signed_area2 measures them (twice the area, in fixed point).
+inline constexpr int64_t kArea256Area2 = 2 * 256 * kSubpixelOne * kSubpixelOne, kArea512Area2 = 2 * 512 * kSubpixelOne * kSubpixelOne;
 
 // Bytes one triangle with `plane_count` attribute planes occupies in an arena (16-byte granules).
 inline constexpr uint32_t screen_triangle_bytes(int plane_count) {

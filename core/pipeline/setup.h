@@ -58,7 +58,8 @@ inline int64_t signed_area2(const int32_t x[3], const int32_t y[3]) {
 // of |x_i - x_0| and y_i - y_0, v0 being the topmost vertex), `area2` its signed_area2.
 inline uint8_t triangle_size_flags(int32_t reach, int64_t area2) {
   const unsigned flags = kTriNear | (reach <= kNear16Extent ? kTriNear16 : 0u) | (reach <= kNear32Extent ? kTriNear32 : 0u) |
-                         (area2 <= kFewPixelsArea2 && -area2 <= kFewPixelsArea2 ? kTriFewPixels : 0u) |
+                         (area2 <= kArea256Area2 && -area2 <= kArea256Area2 ? kTriArea256 : 0u) |
+                         (area2 <= kArea512Area2 && -area2 <= kArea512Area2 ? kTriArea512 : 0u) |
                          (area2 > 0 ? kTriPositiveArea : 0u);
   return static_cast<uint8_t>(reach <= kNearExtent ? flags : 0u);
 }
