@@ -438,15 +438,18 @@ static inline __attribute__((always_inline)) void walk_blocks_of(const ScreenTri
   counters.pixels_shaded += shaded;
 }
 
-// Where the ISA has two block shapes (AVX-512: 4 x 4 and 8 x 2), a box at least Out::kWideFrom
-// pixels wide and Out::kWideFromHeight high takes the wide one, any other the narrow one. A box 5
-// to 8 pixels wide is then one column of 8 x 2 blocks instead of two of 4 x 4, and a block's rows
-// are two 32-byte loads and stores instead of four of 16: unlit Fillrate/avx512/px:10 12.8 -> 11.6
-// ms (one thread, interleaved, 5 rounds). A sink that leaves values (masked stores, five of them
-// a row for a textured Phong draw) gains only on larger boxes: from 9 x 5 pixels on, spot-1080p's
-// frame 0.922 -> 0.853 ms, FillrateShaded/avx512/px:100 7.36 -> 6.78; with 8 x 2 blocks for every
-// box, FillrateShaded px:10 was 5% slower and Stage/raster/sphere (mostly boxes of 2 or 3 pixels)
-// 13%, from 9 pixels' width at any height sphere 4% (from 9 x 5, 2%).
+// Where the ISA has two block shapes (AVX-512: 4 x 4 and 8 x 2), a box at least kWideFrom (5)
+// pixels wide takes the wide one, any other the narrow one. A box 5 to 8 pixels wide is then one
+// column of 8 x 2 blocks instead of two of 4 x 4, and a block's rows are two 32-byte loads and
+// stores instead of four of 16: unlit Fillrate/avx512/px:10 12.8 -> 11.6 ms (one thread,
+// interleaved, 5 rounds). With 8 x 2 blocks for every box, FillrateShaded px:10 was 5% slower and
+// Stage/raster/sphere (mostly boxes of 2 or 3 pixels) 13%. A sink that leaves values (masked
+// stores, five of them a row for a textured Phong draw) took the wide blocks from 9 x 5 pixels on
+// while only triangles of up to 256 pixels left values; with 512 (kLeavesValuesArea), from 5
+// pixels' width then: Stage/raster/bunny/avx512 1.170 -> 1.110 ms, bunny-1080p's frame 2.310 ->
+// 2.264, spot-1080p's 0.788 -> 0.775, FillrateShaded/avx512/px:25 -3%, px:10 +3% (one thread,
+// pinned, medians of 5).
+constexpr int kWideFrom = 5;
 template <class Out>
 void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect& rect, RasterCounters& counters,
                  Out& out) {
@@ -455,7 +458,7 @@ void walk_blocks(const ScreenTriangle& t, const RasterTarget& rt, const TileRect
   if constexpr (std::is_same_v<NarrowBlock, WideBlock>) {
     walk_blocks_of<NarrowBlock>(t, rt, rect, counters, out, box);
   } else {
-    if (box.x_hi - box.x_lo >= Out::kWideFrom && box.y_end - box.y_begin >= Out::kWideFromHeight)
+    if (box.x_hi - box.x_lo >= kWideFrom)
       walk_blocks_of<WideBlock>(t, rt, rect, counters, out, box);
     else
       walk_blocks_of<NarrowBlock>(t, rt, rect, counters, out, box);
@@ -604,7 +607,6 @@ struct ShadeNow : RowTerms<Mode, Tex, Perspective, PointLights> {
   static constexpr bool kOneColour = Mode == ShadingMode::Unlit && Tex == TexFilter::None;
   static constexpr bool kCheap = kOneColour;
   static constexpr bool kWalkCopies = false;
-  static constexpr int kWideFrom = 5, kWideFromHeight = 1;  // see walk_blocks
   const RasterTarget& rt;
   uint32_t* color_row = nullptr;  // the current span's row, or the current block row's first
   vi one_colour;                  // kOneColour: every fragment's
@@ -673,7 +675,6 @@ template <ShadingMode Mode, TexFilter Tex, bool Perspective, bool PointLights>
 struct LeaveValues : RowTerms<Mode, Tex, Perspective, PointLights> {
   using F = Fragments<Mode, Tex, Perspective, PointLights>;
   static constexpr bool kCheap = false;
-  static constexpr int kWideFrom = 9, kWideFromHeight = 5;  // see walk_blocks
   DeferredTile& d;
   const TileRect& rect;
 
