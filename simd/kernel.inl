@@ -27,15 +27,16 @@ constexpr uint32_t kPrefetchAhead = 16;
 static_assert(kNearExtent == 64 * kSubpixelOne);
 
 // Where a pixel costs almost nothing (unlit, untextured), visiting every block of the box (a right
-// triangle leaves half of them empty) costs more than the span walk from smaller sizes on than for
-// shaded pixels: there the block path ends at 16 pixels' reach (kTriNear16), or 32 (kTriNear32)
-// with AVX-512's 16 lanes, whose spans fill fewer lanes. Unlit Fillrate sweep, one thread, pinned,
-// medians of 5 against the earlier limit of 8 pixels: AVX2 px:50 6.21 -> 4.56 ms a frame, px:100
-// 4.29 -> 3.67; AVX-512 px:50 5.95 -> 3.61, px:100 4.10 -> 2.49, px:250 2.63 -> 2.05, px:500
-// 1.98 -> 1.65; 10 and 25 pixels unchanged (SSE4.1, also 16: px:50 -6%, px:100 +2%). 32 pixels
-// for AVX2 made px:250 8% and px:500 22% slower (SSE4.1 17% and 28%). Shaded and textured triangles keep 64: their blocks fill lanes better than
-// spans do, and an 8-pixel limit took spot-1080p (Phong, textured) from 1.39 to 1.91 ms on one
-// thread. kBlockPathSize: the size flag a triangle of such a draw needs for the block path.
+// triangle leaves half of them empty) costs more than the span walk at smaller sizes than where
+// pixels are shaded: there the block path ends at 16 pixels' reach (kTriNear16), or at 32
+// (kTriNear32) with AVX-512, whose 16-lane spans leave more lanes empty. Unlit Fillrate sweep, one
+// thread, pinned, medians of 5, against the earlier limit of 8 pixels: AVX2 px:50 6.21 -> 4.56 ms
+// a frame, px:100 4.29 -> 3.67; AVX-512 px:50 5.95 -> 3.61, px:100 4.10 -> 2.49, px:250 2.63 ->
+// 2.05, px:500 1.98 -> 1.65; 10 and 25 pixels unchanged (SSE4.1, also 16: px:50 -6%, px:100 +2%).
+// 32 pixels for AVX2 made px:250 8% and px:500 22% slower (SSE4.1 17% and 28%). Shaded and
+// textured triangles keep 64: their blocks fill lanes better than spans do, and an 8-pixel limit
+// took spot-1080p (Phong, textured) from 1.39 to 1.91 ms on one thread. kBlockPathSize: the size
+// flag a triangle of such a draw needs for the block path.
 template <ShadingMode Mode, TexFilter Tex>
 constexpr uint8_t kBlockPathSize = Mode != ShadingMode::Unlit || Tex != TexFilter::None ? kTriNear
                                    : kLanes >= 16                                        ? kTriNear32
@@ -216,8 +217,8 @@ static inline bool tile_of_whole_blocks(const TileRect& rect) {
   return ((rect.x1 & (kBlockAlignW - 1)) | (rect.y1 & (kBlockAlignH - 1))) == 0;
 }
 
-// Whether triangle t takes the block path: setup found it `size` (kTriNear, kTriNear16 or kTriNear32), it
-// does not cover the whole tile, and the tile is whole blocks.
+// Whether triangle t takes the block path: setup found it `size` (kTriNear, kTriNear16 or
+// kTriNear32), it does not cover the whole tile, and the tile is whole blocks.
 static inline bool takes_blocks(const ScreenTriangle& t, const TileRect& rect, bool full_tile, uint8_t size) {
   return !full_tile && (t.flags & size) != 0 && tile_of_whole_blocks(rect);
 }
@@ -718,17 +719,16 @@ struct LeaveNumber {
 };
 
 // Which deferred triangles leave their number (on spans) rather than their values (on blocks):
-// those of more than 256 pixels (setup's kTriArea256; 512 with AVX-512, kTriArea512), or beyond the block path's
-// kNearExtent, or in a tile that is not whole blocks (at the frame's edge). A pixel of a triangle
-// that leaves values costs a few masked stores; one that leaves its number costs, when shaded, a
-// share of a look-up of the triangle's planes for each row group it has pixels in, which only large
-// triangles make small. Interleaved runs against leaving values up to 32 pixels' extent (one
-// thread): FillrateShaded/avx2/px:500 11.0 -> 8.4 ms, avx512 7.6 -> 6.2, spot-1080p and quads-64
-// unchanged; a limit of 128 pixels cost spot-1080p 5-8%. AVX-512's 16 lanes leave values more
-// cheaply (a block's masked stores are 16 pixels'), and there 512 pixels took spot-1080p's frame
-// from 0.856 to 0.797 ms (one thread, pinned, medians of 3; 1024: 0.801, 2048: 0.811) and
-// FillrateShaded/avx512/px:500 4.49 -> 4.28; for AVX2 it was 4% faster on spot but made px:500
-// 22% slower (SSE4.1 the same), so they keep 256.
+// those of more than 256 pixels (setup's kTriArea256; with AVX-512 512, kTriArea512), or beyond
+// the block path's kNearExtent, or in a tile that is not whole blocks (at the frame's edge). A
+// pixel of a triangle that leaves values costs a few masked stores; one that leaves its number
+// costs, when shaded, a share of a look-up of the triangle's planes for each row group it has
+// pixels in, which only large triangles make small. Interleaved runs against leaving values up to
+// 32 pixels' extent (one thread): FillrateShaded/avx2/px:500 11.0 -> 8.4 ms, avx512 7.6 -> 6.2,
+// spot-1080p and quads-64 unchanged; a limit of 128 pixels cost spot-1080p 5-8%. With AVX-512, 512
+// pixels took spot-1080p's frame from 0.856 to 0.797 ms (one thread, pinned, medians of 3; 1024:
+// 0.801, 2048: 0.811) and FillrateShaded/avx512/px:500 4.49 -> 4.28; with AVX2 they made spot 4%
+// faster but px:500 22% slower (SSE4.1: spot unchanged, px:500 22% slower), so these keep 256.
 constexpr uint8_t kLeavesValuesArea = kLanes >= 16 ? kTriArea512 : kTriArea256;
 static inline bool leaves_number(const ScreenTriangle& t, const TileRect& rect, bool full_tile) {
   return !takes_blocks(t, rect, full_tile, kTriNear) || (t.flags & kLeavesValuesArea) == 0;
