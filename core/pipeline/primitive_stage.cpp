@@ -63,6 +63,12 @@ struct EarlyTests {
   }
 };
 
+// The early tests over p's vertices with p's cull mode.
+EarlyTests early_tests_of(const PrimitiveStageParams& p) {
+  return {p.vertices->outcode.data(), p.vertices->screen.data(), p.setup.cull == CullMode::Back,
+          p.setup.cull == CullMode::Front};
+}
+
 struct Emitter {
   const PrimitiveStageParams& p;
   PrimitiveOutput& out;
@@ -162,7 +168,7 @@ void primitive_loop(const PrimitiveStageParams& p, std::size_t tri_begin, std::s
   const ProjectedVertex* screen = vb.screen.data();
   const uint16_t* tri_material = p.material_count > 1 && !mesh.triangle_material.empty() ? mesh.triangle_material.data() : nullptr;
   sp.draw = p.draw_of_material[0];
-  EarlyTests early{vb.outcode.data(), screen, sp.cull == CullMode::Back, sp.cull == CullMode::Front};
+  EarlyTests early = early_tests_of(p);
   const bool band_zero = p.band.index == 0;
   const uint32_t* listed = p.listed;
   if constexpr (Quads) em.quad_source = {screen, vb.var.data(), nvar, p.setup.perspective, p.setup.viewport};
@@ -335,7 +341,7 @@ void run_primitive_stage(const PrimitiveStageParams& p, std::size_t tri_begin, s
     // 2.43 -> 2.28, sphere-1m 15.98 -> 15.57 (two threads 9.39 -> 9.10).
     constexpr std::size_t kBlock = 1024;
     uint32_t listed[kBlock + kBandCullLanes];
-    EarlyTests early{vb.outcode.data(), vb.screen.data(), p.setup.cull == CullMode::Back, p.setup.cull == CullMode::Front};
+    EarlyTests early = early_tests_of(p);
     PrimitiveStageParams over_list = p;
     over_list.listed = listed;
     for (std::size_t block = tri_begin; block < tri_end; block += kBlock) {
@@ -392,8 +398,7 @@ void cull_listing(const PrimitiveStageParams& p, std::size_t tri_begin, std::siz
 
 void cull_for_bands(const PrimitiveStageParams& p, std::size_t tri_begin, std::size_t tri_end,
                     std::vector<uint32_t>* lists, FrameStats& st) {
-  EarlyTests early{p.vertices->outcode.data(), p.vertices->screen.data(), p.setup.cull == CullMode::Back,
-                   p.setup.cull == CullMode::Front};
+  EarlyTests early = early_tests_of(p);
   const int bands = p.band.count, rows = p.grid->tiles_y;
   std::size_t tri = tri_begin;
   // Sixteen at a time where the backend has the kernel (band_cull.h), a group it declines one at a
