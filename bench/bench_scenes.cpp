@@ -351,7 +351,7 @@ void stage_setup_bin(benchmark::State& state, std::string scene_name, int bands,
   }
   params.setup_quad = backend_setup_quad(setup);
   params.band_cull = backend_band_cull(setup);
-  std::vector<std::vector<uint32_t>> lists(n * n);  // lists[share * n + band]
+  std::vector<BandList> lists(n * n);  // lists[share * n + band]
   for (std::size_t share = 1; share < n; ++share) {
     cull_for_bands(params, tris * share / n, tris * (share + 1) / n, &lists[share * n], fs);
   }
@@ -389,11 +389,11 @@ void stage_cull_bands(benchmark::State& state, std::string scene_name, Backend b
   params.band = TileBand{0, 2};
   params.band_cull = backend_band_cull(backend);
   const std::size_t tris = s.model->mesh.triangle_count();
-  std::vector<uint32_t> lists[2];
+  BandList lists[2];
   FrameStats fs;
   for (auto _ : state) {
     fs = FrameStats{};
-    for (std::vector<uint32_t>& l : lists) l.clear();
+    for (BandList& l : lists) l.clear();
     cull_for_bands(params, 0, tris, lists, fs);
     benchmark::DoNotOptimize(lists[1].data());
   }

@@ -84,7 +84,7 @@ struct Band {
   double vertex_end = 0, primitive_end = 0, raster_end = 0;  // ms from the frame's start
   // What the cull pass of share b (the b-th slice of each instance's triangles) found to reach each
   // band: lists[instance * band_count + band] (cull_for_bands).
-  std::vector<std::vector<uint32_t>> lists;
+  std::vector<BandList> lists;
 };
 
 void fill_lighting(const Lights& lights, DrawState& ds) {
@@ -479,7 +479,7 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
     bands[s].lists.resize(instances.size() * n);
     for (std::size_t i = 0; i < instances.size(); ++i) {
       const std::size_t tris = instances[i].instance->model->mesh.triangle_count();
-      for (std::size_t t = 0; t < n; ++t) bands[s].lists[i * n + t].reserve(tris * (s + 1) / n - tris * s / n);
+      for (std::size_t t = 0; t < n; ++t) bands[s].lists[i * n + t].make_room(tris * (s + 1) / n - tris * s / n);
     }
   }
   band_rows.deal(grid.tiles_y, band_count);
@@ -521,7 +521,7 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
       // a few percent: the worker ending its cull first idled until the other ended its own.)
       for (std::size_t s; (s = next_share.fetch_add(1)) < n;) {
         for (std::size_t i = 0; i < instances.size(); ++i) {
-          std::vector<uint32_t>* lists = &bands[s].lists[i * n];
+          BandList* lists = &bands[s].lists[i * n];
           for (std::size_t t = 0; t < n; ++t) lists[t].clear();
           if (!instances[i].visible) continue;
           const std::size_t tris = instances[i].instance->model->mesh.triangle_count();
@@ -540,7 +540,7 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
         PrimitiveStageParams pp = params(i);
         for (std::size_t s = 0; s < n; ++s) {
           wait_for_share(s);
-          const std::vector<uint32_t>& list = bands[s].lists[i * n + b];
+          const BandList& list = bands[s].lists[i * n + b];
           pp.listed = list.data();
           run_primitive_stage(pp, 0, list.size(), out);
         }

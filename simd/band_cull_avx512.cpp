@@ -28,7 +28,7 @@ static inline __mmask16 interleave(__mmask8 even, __mmask8 odd) {
 
 }  // namespace
 
-bool band_cull16(const BandCullInput& in, std::size_t tri, uint32_t (*lists)[kBandCullLanes], unsigned* count,
+bool band_cull16(const BandCullInput& in, std::size_t tri, uint32_t* const* lists, unsigned* count,
                  EarlyCounts& counts) {
   // The vertices' outcodes and snapped positions (x and y, a vertex's first 8 bytes): lane j of
   // vertex k is triangle tri + j's, put in its slot by scalar loads. (By gathers, three of 16

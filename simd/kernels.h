@@ -22,7 +22,7 @@ void raster_tile(const TileWork& work, RasterCounters& counters);
 // simd/setup_avx512.cpp: the same setup as avx2::setup_quad, built for AVX-512
 unsigned setup_quad(const SetupQuadSource& src, const SetupQuad& q, std::byte* out, uint32_t bytes);
 // simd/band_cull_avx512.cpp (a BandCullFn)
-bool band_cull16(const BandCullInput& in, std::size_t tri, uint32_t (*lists)[kBandCullLanes], unsigned* count,
+bool band_cull16(const BandCullInput& in, std::size_t tri, uint32_t* const* lists, unsigned* count,
                  EarlyCounts& counts);
 }  // namespace avx512
 }  // namespace tr

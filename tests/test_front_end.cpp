@@ -507,14 +507,14 @@ TEST(FrontEndBandCull, SixteenAtATimeListsWhatTheScalarPassLists) {
     p.setup.cull = round % 5 == 4 ? CullMode::None : round % 5 == 3 ? CullMode::Front : CullMode::Back;
     p.band = TileBand{0, bands, rows.data()};
     const std::size_t begin = round % 7, end = tris - round % 5;
-    std::vector<std::vector<uint32_t>> want(static_cast<std::size_t>(bands)), got(static_cast<std::size_t>(bands));
+    std::vector<BandList> want(static_cast<std::size_t>(bands)), got(static_cast<std::size_t>(bands));
     FrameStats sw, sg;
     cull_for_bands(p, begin, end, want.data(), sw);
     p.band_cull = wide;
     cull_for_bands(p, begin, end, got.data(), sg);
     const std::string what = "round " + std::to_string(round) + ", " + std::to_string(bands) + " bands, tile " + std::to_string(tile);
     for (int b = 0; b < bands; ++b) {
-      ASSERT_EQ(got[b], want[b]) << what << ", band " << b;
+      ASSERT_TRUE(std::ranges::equal(got[b].entries(), want[b].entries())) << what << ", band " << b;
       entries += want[b].size();
     }
     EXPECT_EQ(sg.triangles_submitted, sw.triangles_submitted) << what;
@@ -532,9 +532,11 @@ TEST(FrontEndBandCull, SixteenAtATimeListsWhatTheScalarPassLists) {
       const BandCullInput in{mesh.indices.data(), vb.outcode.data(), vb.screen.data(), table, grid.tiles_y, height,
                              grid.shift, bands, p.setup.cull == CullMode::Back, p.setup.cull == CullMode::Front};
       uint32_t lists[kBandCullMaxBands][kBandCullLanes];
+      uint32_t* out[kBandCullMaxBands];
+      for (int b = 0; b < kBandCullMaxBands; ++b) out[b] = lists[b];
       unsigned count[kBandCullMaxBands];
       EarlyCounts counts;
-      for (std::size_t t = begin; t + kBandCullLanes <= end; t += kBandCullLanes) groups_listed += wide(in, t, lists, count, counts);
+      for (std::size_t t = begin; t + kBandCullLanes <= end; t += kBandCullLanes) groups_listed += wide(in, t, out, count, counts);
     }
     for (std::size_t t = begin; t < end; ++t) {  // triangles over more than two tile rows (the scalar pass's)
       const ProjectedVertex &a = vb.screen[mesh.indices[3 * t]], &b = vb.screen[mesh.indices[3 * t + 1]],

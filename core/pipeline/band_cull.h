@@ -35,9 +35,10 @@ struct EarlyCounts {
   uint64_t invalid = 0, outside = 0, degenerate = 0, backface = 0;
 };
 
-// Triangles [tri, tri + 16): writes band b's entries to lists[b] (count[b] of them) and adds what
-// it rejected to `counts`; or returns false, having written and counted nothing.
-using BandCullFn = bool (*)(const BandCullInput& in, std::size_t tri, uint32_t (*lists)[kBandCullLanes],
-                            unsigned* count, EarlyCounts& counts);
+// Triangles [tri, tri + 16): writes band b's entries at lists[b] (count[b] of them; it may write
+// all 16 lanes there) and adds what it rejected to `counts`; or returns false, having written and
+// counted nothing.
+using BandCullFn = bool (*)(const BandCullInput& in, std::size_t tri, uint32_t* const* lists, unsigned* count,
+                            EarlyCounts& counts);
 
 }  // namespace tr

@@ -307,7 +307,8 @@ std::size_t list_passing(const PrimitiveStageParams& p, std::size_t tri_begin, s
   std::size_t n = 0, tri = tri_begin;
   for (; tri + kBandCullLanes <= tri_end; tri += kBandCullLanes) {
     // (One band: the kernel never declines, and writes 16 entries at listed + n.)
-    p.band_cull(in, tri, reinterpret_cast<uint32_t(*)[kBandCullLanes]>(listed + n), &count, counts);
+    uint32_t* const out = listed + n;
+    p.band_cull(in, tri, &out, &count, counts);
     n += count;
   }
   early.add(counts);
@@ -357,7 +358,7 @@ namespace {
 
 // cull_for_bands one triangle at a time, over [tri_begin, tri_end). (A loop of its own: as a
 // lambda called per triangle, Stage/cull_bands/bunny/scalar took 696 us instead of 354.)
-void cull_listing(const PrimitiveStageParams& p, std::size_t tri_begin, std::size_t tri_end, std::vector<uint32_t>* lists,
+void cull_listing(const PrimitiveStageParams& p, std::size_t tri_begin, std::size_t tri_end, BandList* lists,
                   EarlyTests& early) {
   const uint32_t* indices = p.mesh->indices.data();
   const ProjectedVertex* screen = p.vertices->screen.data();
@@ -386,7 +387,7 @@ void cull_listing(const PrimitiveStageParams& p, std::size_t tri_begin, std::siz
     // it has it), until every band has it: rows may be dealt in any pattern (BandRows).
     int listed = 1;
     for (int r = tr0 + 1; r <= tr1 && listed < bands; ++r) {
-      std::vector<uint32_t>& list = lists[p.band.band_of(r)];
+      BandList& list = lists[p.band.band_of(r)];
       if (!list.empty() && (list.back() & kListedIndex) == index) continue;
       list.push_back(index);
       ++listed;
@@ -396,10 +397,11 @@ void cull_listing(const PrimitiveStageParams& p, std::size_t tri_begin, std::siz
 
 }  // namespace
 
-void cull_for_bands(const PrimitiveStageParams& p, std::size_t tri_begin, std::size_t tri_end,
-                    std::vector<uint32_t>* lists, FrameStats& st) {
+void cull_for_bands(const PrimitiveStageParams& p, std::size_t tri_begin, std::size_t tri_end, BandList* lists,
+                    FrameStats& st) {
   EarlyTests early = early_tests_of(p);
   const int bands = p.band.count, rows = p.grid->tiles_y;
+  for (int b = 0; b < bands; ++b) lists[b].make_room(lists[b].size() + (tri_end - tri_begin));
   std::size_t tri = tri_begin;
   // Sixteen at a time where the backend has the kernel (band_cull.h), a group it declines one at a
   // time. Stage/cull_bands/bunny: 354 us one at a time, 195 us sixteen (one thread, the whole
@@ -409,11 +411,12 @@ void cull_for_bands(const PrimitiveStageParams& p, std::size_t tri_begin, std::s
     for (int r = 0; r < std::max(rows, 32); ++r) band_of_row[r] = r < rows ? p.band.band_of(r) : 0;
     const BandCullInput in = band_cull_input(p, early, band_of_row, bands);
     EarlyCounts counts;
-    uint32_t group[kBandCullMaxBands][kBandCullLanes];
+    uint32_t* group[kBandCullMaxBands];
     unsigned group_count[kBandCullMaxBands];
     for (; tri + kBandCullLanes <= tri_end; tri += kBandCullLanes) {
+      for (int b = 0; b < bands; ++b) group[b] = lists[b].end();
       if (p.band_cull(in, tri, group, group_count, counts)) {
-        for (int b = 0; b < bands; ++b) lists[b].insert(lists[b].end(), group[b], group[b] + group_count[b]);
+        for (int b = 0; b < bands; ++b) lists[b].grew(group_count[b]);
       } else {
         cull_listing(p, tri, tri + kBandCullLanes, lists, early);
       }

@@ -1,6 +1,8 @@
 #pragma once
 // The primitive stage: per triangle, reject, clip, project, cull, set up and bin.
+#include <cstddef>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "pipeline/band_cull.h"
@@ -57,13 +59,51 @@ inline constexpr uint32_t kListedCounted = 1u << 31;  // this band counts the tr
 inline constexpr uint32_t kListedClip = 1u << 30;     // the triangle is to be clipped
 inline constexpr uint32_t kListedIndex = kListedClip - 1;
 
+// One band's list from cull_for_bands: entries (triangle index | kListed flags) in triangle order.
+// Its room is made before a pass appends to it, for every triangle of the pass and a band_cull
+// group's 16 lanes past them, so the pass appends without checks, and the kernel writes a group's
+// whole register straight to the end. (Appending each group from a buffer with
+// std::vector::insert, a memmove call per group and band: Scene/bunny-1080p/avx512/threads:2 1.26 ms
+// against 1.20, Stage/cull_bands/bunny/avx512 0.198 against 0.186.)
+class BandList {
+ public:
+  BandList() = default;
+  BandList(const BandList&) = delete;  // (end_ points into room_, which a move keeps)
+  BandList& operator=(const BandList&) = delete;
+  BandList(BandList&&) noexcept = default;
+  BandList& operator=(BandList&&) noexcept = default;
+
+  // Room for `entries` entries and a group past them; keeps the entries (allocates only to grow).
+  void make_room(std::size_t entries) {
+    if (room_.size() < entries + kBandCullLanes) {
+      const std::size_t n = size();
+      room_.resize(entries + kBandCullLanes);
+      end_ = room_.data() + n;
+    }
+  }
+  void clear() { end_ = room_.data(); }
+  std::size_t size() const { return static_cast<std::size_t>(end_ - room_.data()); }
+  bool empty() const { return end_ == room_.data(); }
+  const uint32_t* data() const { return room_.data(); }
+  std::span<const uint32_t> entries() const { return {room_.data(), size()}; }
+  uint32_t back() const { return end_[-1]; }
+  void push_back(uint32_t entry) { *end_++ = entry; }  // within the room made
+  uint32_t* end() { return end_; }                     // where a group's lanes go
+  void grew(std::size_t n) { end_ += n; }              // by n of them
+
+ private:
+  std::vector<uint32_t> room_;
+  uint32_t* end_ = nullptr;
+};
+
 // The cull pass of a banded frame over triangles [tri_begin, tri_end) (fewer than 2^30): appends
 // each triangle that goes on to setup to lists[b] of every band b of p.band.count whose tile rows
 // its pixel rows reach, flagged kListedCounted for the band of its first row, and each triangle to
 // be clipped to every list, flagged kListedClip (band 0 counts it). Counts in `stats` the outcomes it decides:
-// submitted, invalid, outside, degenerate and back-facing triangles.
-void cull_for_bands(const PrimitiveStageParams& p, std::size_t tri_begin, std::size_t tri_end,
-                    std::vector<uint32_t>* lists, FrameStats& stats);
+// submitted, invalid, outside, degenerate and back-facing triangles. Makes the lists' room first,
+// which allocates only where it was not made beforehand.
+void cull_for_bands(const PrimitiveStageParams& p, std::size_t tri_begin, std::size_t tri_end, BandList* lists,
+                    FrameStats& stats);
 
 struct PrimitiveOutput {
   ChunkBins* bins = nullptr;
