@@ -405,7 +405,7 @@ void cull_for_bands(const PrimitiveStageParams& p, std::size_t tri_begin, std::s
   std::size_t tri = tri_begin;
   // Sixteen at a time where the backend has the kernel (band_cull.h), a group it declines one at a
   // time. Stage/cull_bands/bunny: 354 us one at a time, 195 us sixteen (one thread, the whole
-  // model).
+  // model); 186 since the kernel writes to the lists' ends (BandList).
   if (p.band_cull && bands <= kBandCullMaxBands && rows <= kBandCullMaxRows) {
     int32_t band_of_row[kBandCullMaxRows];
     for (int r = 0; r < std::max(rows, 32); ++r) band_of_row[r] = r < rows ? p.band.band_of(r) : 0;

@@ -67,33 +67,23 @@ inline constexpr uint32_t kListedIndex = kListedClip - 1;
 // against 1.20, Stage/cull_bands/bunny/avx512 0.198 against 0.186.)
 class BandList {
  public:
-  BandList() = default;
-  BandList(const BandList&) = delete;  // (end_ points into room_, which a move keeps)
-  BandList& operator=(const BandList&) = delete;
-  BandList(BandList&&) noexcept = default;
-  BandList& operator=(BandList&&) noexcept = default;
-
   // Room for `entries` entries and a group past them; keeps the entries (allocates only to grow).
   void make_room(std::size_t entries) {
-    if (room_.size() < entries + kBandCullLanes) {
-      const std::size_t n = size();
-      room_.resize(entries + kBandCullLanes);
-      end_ = room_.data() + n;
-    }
+    if (room_.size() < entries + kBandCullLanes) room_.resize(entries + kBandCullLanes);
   }
-  void clear() { end_ = room_.data(); }
-  std::size_t size() const { return static_cast<std::size_t>(end_ - room_.data()); }
-  bool empty() const { return end_ == room_.data(); }
+  void clear() { size_ = 0; }
+  std::size_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
   const uint32_t* data() const { return room_.data(); }
-  std::span<const uint32_t> entries() const { return {room_.data(), size()}; }
-  uint32_t back() const { return end_[-1]; }
-  void push_back(uint32_t entry) { *end_++ = entry; }  // within the room made
-  uint32_t* end() { return end_; }                     // where a group's lanes go
-  void grew(std::size_t n) { end_ += n; }              // by n of them
+  std::span<const uint32_t> entries() const { return {room_.data(), size_}; }
+  uint32_t back() const { return room_[size_ - 1]; }
+  void push_back(uint32_t entry) { room_[size_++] = entry; }  // within the room made
+  uint32_t* end() { return room_.data() + size_; }            // where a group's lanes go
+  void grew(std::size_t n) { size_ += n; }                     // by n of them
 
  private:
   std::vector<uint32_t> room_;
-  uint32_t* end_ = nullptr;
+  std::size_t size_ = 0;
 };
 
 // The cull pass of a banded frame over triangles [tri_begin, tri_end) (fewer than 2^30): appends
