@@ -102,6 +102,18 @@ TEST(Cli, MissingAndMalformedModels) {
   EXPECT_FALSE(fs::exists(dir.file("b.png")));
 }
 
+// A PNG that cannot be written whole is an error, not "wrote": stb_image_write alone reported
+// success onto a full device.
+TEST(Cli, UnwritableOutput) {
+  TempDir dir;
+  if (fs::exists("/dev/full")) {
+    expect_error(run("render --scene spot-console --out /dev/full"), "/dev/full: cannot write PNG: No space left on device");
+  }
+  const std::string missing_dir = dir.file("no-such-dir") + "/x.png";
+  expect_error(run("render --scene spot-console --out '" + missing_dir + "'"), missing_dir + ": cannot write PNG: No such file");
+  expect_error(run("render --scene spot-console --out '" + dir.file("") + "'"), ": cannot write PNG: Is a directory");
+}
+
 TEST(Cli, BadSizes) {
   TempDir dir;
   const std::string out = " --out '" + dir.file("x.png") + "'";

@@ -1,5 +1,9 @@
 #include "present/png_writer.h"
 
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <memory>
 #include <stdexcept>
 
@@ -25,8 +29,26 @@ void write_png(const std::string& path, const ImageView& image) {
       out[3] = static_cast<unsigned char>(c >> 24);
     }
   }
-  if (!stbi_write_png(path.c_str(), image.width, image.height, 4, bytes.data(), image.width * 4)) {
-    throw std::runtime_error(path + ": cannot write PNG");
+  // Encoded in memory, then written here, because stbi_write_png ignores what fwrite and fclose
+  // report: onto a full disk (or /dev/full) it wrote a truncated file and said it had succeeded.
+  std::vector<unsigned char> png;
+  auto append = [](void* context, void* data, int size) {
+    auto* to = static_cast<std::vector<unsigned char>*>(context);
+    to->insert(to->end(), static_cast<unsigned char*>(data), static_cast<unsigned char*>(data) + size);
+  };
+  if (!stbi_write_png_to_func(append, &png, image.width, image.height, 4, bytes.data(), image.width * 4)) {
+    throw std::runtime_error(path + ": cannot write PNG (encoding failed)");
+  }
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f) throw std::runtime_error(path + ": cannot write PNG: " + std::strerror(errno));
+  const bool written = std::fwrite(png.data(), 1, png.size(), f) == png.size() && std::fflush(f) == 0;
+  const int error = errno;
+  if (std::fclose(f) != 0 || !written) {
+    const int reason = written ? errno : error;
+    // No truncated PNG left behind; only a regular file is removed (never a device such as /dev/full).
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(path, ec)) std::filesystem::remove(path, ec);
+    throw std::runtime_error(path + ": cannot write PNG: " + std::strerror(reason));
   }
 }
 

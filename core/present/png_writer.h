@@ -8,8 +8,9 @@
 
 namespace tr {
 
-// Writes the view as an 8-bit RGBA PNG. Throws std::runtime_error("<path>: cannot write PNG") when
-// the file cannot be written, and std::invalid_argument for an empty or inconsistent view.
+// Writes the view as an 8-bit RGBA PNG. Throws std::runtime_error("<path>: cannot write PNG: <reason>")
+// when the file cannot be opened or written whole (a partly written regular file is removed), and
+// std::invalid_argument for an empty or inconsistent view.
 void write_png(const std::string& path, const ImageView& image);
 
 // Reads a PNG (or any stb_image format) as packed RGBA (pack_rgba), row 0 at the top, rows tightly
