@@ -442,8 +442,10 @@ void presenter(const uint8_t* data, std::size_t size) {
     }
     const ImageView view{img.data(), w, h, w};
     model->reset_counters();
-    model->feed(p.encode(view));
-    if (model->sync_begins() != 1 || model->sync_ends() != 1)
+    const std::string_view bytes = p.encode(view);
+    model->feed(bytes);
+    // (A frame with no cell to change sends nothing at all.)
+    if (bytes.empty() ? p.last_stats().cells_changed != 0 : model->sync_begins() != 1 || model->sync_ends() != 1)
       fail("presenter frame " + std::to_string(frame_no) + ": not wrapped in one synchronized update");
     check_screen(*model, img, w, h, p.options(), texts, frame_no);
   }

@@ -121,8 +121,10 @@ testing::AssertionResult grid_matches(const TerminalModel& model, const Image& i
   return testing::AssertionSuccess();
 }
 
-// Feeds one encoded frame to the model and checks the frame is wrapped in one 2026 pair.
+// Feeds one encoded frame to the model and checks the frame is wrapped in one 2026 pair, or is
+// empty (nothing to change; the callers' grid checks tell whether that was so).
 testing::AssertionResult feed_frame(TerminalModel& model, std::string_view bytes) {
+  if (bytes.empty()) return testing::AssertionSuccess();
   model.reset_counters();
   model.feed(bytes);
   if (!model.ok()) return testing::AssertionFailure() << model.error();
@@ -211,16 +213,21 @@ TEST(Presenter, SinglePixelChangeEmitsOneCell) {
   }
 }
 
-TEST(Presenter, UnchangedFrameEmitsOnlyTheMarks) {
+TEST(Presenter, UnchangedFrameEmitsNothing) {
   ConsolePresenter p;
   Image img(20, 10);
   draw_pattern(img, 1);
   p.encode(img.view());
-  EXPECT_EQ(p.encode(img.view()), kMarks);
+  EXPECT_EQ(p.encode(img.view()), "");
   EXPECT_EQ(p.last_stats().cells_changed, 0);
   // Alpha is not shown, so a change of alpha alone is no change.
   for (uint32_t& v : img.px) v &= 0x00ffffffu;
-  EXPECT_EQ(p.encode(img.view()), kMarks);
+  EXPECT_EQ(p.encode(img.view()), "");
+  // The next change is diffed against the frame shown: one cell.
+  img.at(3, 4) ^= 0x00ffffffu;
+  const std::string_view bytes = p.encode(img.view());
+  EXPECT_EQ(p.last_stats().cells_changed, 1);
+  EXPECT_EQ(bytes.substr(0, 8), kMarks.substr(0, 8));
 }
 
 TEST(Presenter, OddHeightUsesClearColour) {
@@ -311,7 +318,7 @@ TEST(Presenter, Palette256GridEqualsQuantizedImage) {
   const uint32_t after = before ^ 0x1u;
   ASSERT_EQ(nearest_xterm256(before), nearest_xterm256(after));
   img.at(5, 5) = after;
-  EXPECT_EQ(p.encode(img.view()), kMarks);
+  EXPECT_EQ(p.encode(img.view()), "");
   std::mt19937 rng(11);
   fill_random(img, rng);
   ASSERT_TRUE(feed_frame(model, p.encode(img.view())));
@@ -351,7 +358,7 @@ TEST(Presenter, HudTextDrawnOverTheImageForOneFrame) {
   EXPECT_EQ(model.cell(1, 0).cp, uint32_t('f'));
   // Text over text that does not change is not resent.
   for (const Text& t : hud) p.draw_text(t.col, t.row, t.text, t.fg, t.bg);
-  EXPECT_EQ(p.encode(img.view()), kMarks);
+  EXPECT_EQ(p.encode(img.view()), "");
   // Without draw_text the image comes back.
   ASSERT_TRUE(feed_frame(model, p.encode(img.view())));
   ASSERT_TRUE(grid_matches(model, img, opt));

@@ -339,7 +339,9 @@ void ConsolePresenter::encode_diff() {
     }
   }
   p = put_literal(p, kSyncEnd);
-  buf_len_ = std::size_t(p - begin);
+  // A frame with nothing to change sends nothing, not even the synchronized-update marks (16
+  // bytes a frame, 960 a second at 60 fps, for a paused model over ssh).
+  buf_len_ = changed == 0 && !full_redraw_ ? 0 : std::size_t(p - begin);
   next_pen_ = pen;
   next_cursor_valid_ = cursor_valid;
   next_row_ = cur_row;
@@ -508,7 +510,7 @@ PresentResult ConsolePresenter::present(const ImageView& image, int fd) {
   }
   stats_.write_ns += now_ns() - t0;
   stats_.bytes_written += int64_t(off);
-  if (off == 0 && !error) return drop_frame();
+  if (off == 0 && !error && buf_len_ > 0) return drop_frame();
   commit();
   totals_.bytes_written += stats_.bytes_written;
   totals_.write_ns += stats_.write_ns;
