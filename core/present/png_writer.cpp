@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 #include <memory>
+#include <new>
 #include <stdexcept>
 
 #include <stb/stb_image.h>
@@ -31,20 +32,31 @@ void write_png(const std::string& path, const ImageView& image) {
   }
   // Encoded in memory, then written here, because stbi_write_png ignores what fwrite and fclose
   // report: onto a full disk (or /dev/full) it wrote a truncated file and said it had succeeded.
-  std::vector<unsigned char> png;
+  struct Encoded {
+    std::vector<unsigned char> bytes;
+    bool out_of_memory = false;
+  } png;
   auto append = [](void* context, void* data, int size) {
-    auto* to = static_cast<std::vector<unsigned char>*>(context);
-    to->insert(to->end(), static_cast<unsigned char*>(data), static_cast<unsigned char*>(data) + size);
+    auto* to = static_cast<Encoded*>(context);
+    try {  // (nothing may be thrown through stb's C frames)
+      to->bytes.insert(to->bytes.end(), static_cast<unsigned char*>(data), static_cast<unsigned char*>(data) + size);
+    } catch (const std::bad_alloc&) {
+      to->out_of_memory = true;
+    }
   };
-  if (!stbi_write_png_to_func(append, &png, image.width, image.height, 4, bytes.data(), image.width * 4)) {
+  if (!stbi_write_png_to_func(append, &png, image.width, image.height, 4, bytes.data(), image.width * 4) ||
+      png.out_of_memory) {
     throw std::runtime_error(path + ": cannot write PNG (encoding failed)");
   }
   std::FILE* f = std::fopen(path.c_str(), "wb");
   if (!f) throw std::runtime_error(path + ": cannot write PNG: " + std::strerror(errno));
-  const bool written = std::fwrite(png.data(), 1, png.size(), f) == png.size() && std::fflush(f) == 0;
-  const int error = errno;
-  if (std::fclose(f) != 0 || !written) {
-    const int reason = written ? errno : error;
+  bool ok = std::fwrite(png.bytes.data(), 1, png.bytes.size(), f) == png.bytes.size() && std::fflush(f) == 0;
+  int reason = ok ? 0 : errno;
+  if (std::fclose(f) != 0 && ok) {
+    ok = false;
+    reason = errno;
+  }
+  if (!ok) {
     // No truncated PNG left behind; only a regular file is removed (never a device such as /dev/full).
     std::error_code ec;
     if (std::filesystem::is_regular_file(path, ec)) std::filesystem::remove(path, ec);
