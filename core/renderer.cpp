@@ -3,6 +3,7 @@
 //   2 vertex stage    parallel over vertex ranges (each vertex once)
 //   3 primitive stage parallel over fixed chunks of triangles; each chunk bins into its own lists
 //   4 raster stage    parallel over tiles, heaviest first; a tile replays chunk 0, 1, ... in order
+//                     (3 and 4 deal their work with affinity: for_each_owned)
 //   5 lines / points  wireframe edges and points, in submission order, after the triangles
 // A frame with few triangles on several threads is banded instead (kBandedMaxTriangleWork): each
 // worker runs stages 2-4 for its own rows of tiles, sharing only the culling. Either way each tile
@@ -61,6 +62,7 @@ constexpr std::size_t kBandedMaxTriangleWork = 1u << 18;  // 262,144: 131k trian
 
 using Clock = std::chrono::steady_clock;
 double ms_between(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
+
 
 struct InstanceWork {
   const ModelInstance* instance = nullptr;
@@ -146,6 +148,21 @@ struct Renderer::Impl {
   DrawState lighting;
   std::vector<Chunk> chunks;
   std::vector<ChunkBins> bins;
+  // An unbanded frame's chunks and tiles are dealt with affinity (WorkerPool::for_each_owned).
+  // Why: the primitive stage writes each chunk's set-up triangles into the chunk's arena, which the
+  // raster's tiles read. Dealt freely, chunks and tiles went to either worker, so a worker's setup
+  // wrote lines that the other core had read in the frame before; in the VM's slower phase (a
+  // cache line 3-4x slower between the vCPUs) those writes made the primitive stage scale 1.6x
+  // instead of 2x. With each worker keeping its share of the chunks and drawing the tiles whose
+  // triangles it set up most of, interleaved in that phase: sphere-1m on two threads 9.16 -> 7.99
+  // ms on avx512 (primitive stage 5.36 -> 4.57), 10.40 -> 9.21 on avx2; the 262,144-triangle
+  // sphere 3.41 -> 2.84; quads-64 (one chunk) +0.6-1.9%; in the fast phase sphere-1m 8.14 against
+  // 8.10. (The vertex stage dealt the same way gained nothing.)
+  // The claims (room for the chunks and the tiles), the slot that set up each chunk, each slot's
+  // bin entries per tile (slot-major), and the slot each tile is dealt to.
+  WorkClaims claims;
+  std::vector<int> chunk_slot, tile_owner;
+  std::vector<uint32_t> slot_weight;
   std::vector<FrameStats> chunk_stats;
   std::vector<std::vector<LineSegment>> chunk_lines;
   std::vector<uint32_t> tile_order, tile_weight;
@@ -381,6 +398,10 @@ void Renderer::Impl::render_shared(const Scene& scene, const TileGrid& grid, Fra
   ensure_tile_scratch();
 
   const int tiles = grid.count();
+  claims.reserve(std::max(chunks.size(), static_cast<std::size_t>(tiles)));
+  chunk_slot.assign(chunks.size(), 0);
+  tile_owner.resize(static_cast<std::size_t>(tiles));
+  slot_weight.resize(static_cast<std::size_t>(threads) * static_cast<std::size_t>(tiles));
   Clock::time_point stage_end[4];
   stage_end[0] = Clock::now();
   run(parallel, [&] {
@@ -415,7 +436,15 @@ void Renderer::Impl::render_shared(const Scene& scene, const TileGrid& grid, Fra
       bins[c].finalize(tiles);
     };
     if (parallel) {
-      pool.for_each(chunks.size(), [&](std::size_t c, int) { do_chunk(c); });
+      // Worker s's own chunks are the s-th of T contiguous shares: a share of a mesh's triangles
+      // mostly covers its own part of the frame, so its tiles' triangles are mostly its own.
+      const std::size_t n = chunks.size(), shares = static_cast<std::size_t>(threads);
+      pool.for_each_owned(
+          n, [](std::size_t k) { return k; }, [&](std::size_t c) { return static_cast<int>(c * shares / n); }, claims,
+          [&](std::size_t c, int slot) {
+            do_chunk(c);
+            chunk_slot[c] = slot;
+          });
     } else {
       for (std::size_t c = 0; c < chunks.size(); ++c) do_chunk(c);
     }
@@ -425,6 +454,19 @@ void Renderer::Impl::render_shared(const Scene& scene, const TileGrid& grid, Fra
     tile_weight.assign(tiles, 0);
     for (std::size_t c = 0; c < chunks.size(); ++c)
       for (int t = 0; t < tiles; ++t) tile_weight[t] += bins[c].count(t);
+    if (parallel) {  // each tile to the worker that set up most of its bin entries
+      std::fill(slot_weight.begin(), slot_weight.end(), 0u);
+      for (std::size_t c = 0; c < chunks.size(); ++c) {
+        uint32_t* w = &slot_weight[static_cast<std::size_t>(chunk_slot[c]) * static_cast<std::size_t>(tiles)];
+        for (int t = 0; t < tiles; ++t) w[t] += bins[c].count(t);
+      }
+      for (int t = 0; t < tiles; ++t) {
+        int best = t % threads;  // (an empty tile: dealt in turn)
+        for (int k = 0; k < threads; ++k)
+          if (slot_weight[static_cast<std::size_t>(k) * tiles + t] > slot_weight[static_cast<std::size_t>(best) * tiles + t]) best = k;
+        tile_owner[t] = best;
+      }
+    }
     tile_order.resize(tiles);
     std::iota(tile_order.begin(), tile_order.end(), 0u);
     // (std::sort with the index as tie-break: a strict total order, and no temporary buffer.)
@@ -452,7 +494,9 @@ void Renderer::Impl::render_shared(const Scene& scene, const TileGrid& grid, Fra
       clean[t] = ranges.empty();
     };
     if (parallel) {
-      pool.for_each(static_cast<std::size_t>(tiles), [&](std::size_t i, int slot) { do_tile(static_cast<int>(tile_order[i]), slot); });
+      pool.for_each_owned(
+          static_cast<std::size_t>(tiles), [&](std::size_t k) { return tile_order[k]; },
+          [&](std::size_t t) { return tile_owner[t]; }, claims, [&](std::size_t t, int slot) { do_tile(static_cast<int>(t), slot); });
     } else {
       for (int i = 0; i < tiles; ++i) do_tile(static_cast<int>(tile_order[i]), 0);
     }

@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdint>
 #include <set>
 #include <thread>
 #include <vector>
@@ -45,6 +46,54 @@ TEST(WorkerPool, RunsAsManyThreadsAsAskedForAtOnce) {
     for (const int s : slots) {
       EXPECT_GE(s, 0);
       EXPECT_LT(s, threads);
+    }
+  }
+}
+
+// for_each_owned runs every item exactly once whoever owns it (an owner that no thread has, or
+// one thread owning everything, included), call after call with the same claims, and each thread
+// takes what it owns before anything else.
+TEST(WorkerPool, ForEachOwnedRunsEveryItemOnceAndOwnItemsFirst) {
+  for (int threads : {1, 2, 3, 8}) {
+    SCOPED_TRACE(threads);
+    WorkerPool pool(threads);
+    WorkClaims claims;
+    constexpr std::size_t kItems = 600;
+    claims.reserve(kItems);
+    std::vector<uint32_t> order(kItems);
+    for (std::size_t k = 0; k < kItems; ++k) order[k] = static_cast<uint32_t>((k * 7919) % kItems);  // a permutation
+    for (int call = 0; call < 60; ++call) {
+      const std::size_t n = kItems - static_cast<std::size_t>(call);  // fewer items than room, too
+      auto owner = [&](std::size_t item) {
+        switch (call % 3) {
+          case 0: return static_cast<int>(item % static_cast<std::size_t>(threads));
+          case 1: return 0;  // one thread owns everything
+          default: return item % 5 == 0 ? threads + 1 : static_cast<int>(item * 13 % static_cast<std::size_t>(threads));
+        }
+      };
+      std::vector<std::atomic<int>> runs(kItems);
+      std::vector<std::vector<std::size_t>> taken(static_cast<std::size_t>(threads));  // per slot, in order
+      pool.run([&] {
+        pool.for_each_owned(
+            n, [&](std::size_t k) { return order[k]; }, owner, claims,
+            [&](std::size_t item, int slot) {
+              runs[item].fetch_add(1);
+              taken[static_cast<std::size_t>(slot)].push_back(item);
+            });
+      });
+      for (std::size_t k = 0; k < kItems; ++k) {
+        const std::size_t item = order[k];
+        ASSERT_EQ(runs[item].load(), k < n ? 1 : 0) << "call " << call << ", item " << item;
+      }
+      // A thread's own items come first in what it took (it may have been given none of them if
+      // others took them all first, but never one of theirs before one of its own).
+      for (int slot = 0; slot < threads; ++slot) {
+        bool others = false;
+        for (const std::size_t item : taken[static_cast<std::size_t>(slot)]) {
+          if (owner(item) != slot) others = true;
+          else ASSERT_FALSE(others) << "call " << call << ": slot " << slot << " took another's item before its own " << item;
+        }
+      }
     }
   }
 }
