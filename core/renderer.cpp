@@ -63,7 +63,6 @@ constexpr std::size_t kBandedMaxTriangleWork = 1u << 18;  // 262,144: 131k trian
 using Clock = std::chrono::steady_clock;
 double ms_between(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
 
-
 struct InstanceWork {
   const ModelInstance* instance = nullptr;
   bool visible = false;
