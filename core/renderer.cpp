@@ -450,15 +450,18 @@ void Renderer::Impl::render_shared(const Scene& scene, const TileGrid& grid, Fra
     stage_end[2] = Clock::now();
 
     // 4: tiles, heaviest first so a big tile is not left for last
+    // Each tile's bin entries, and (on several threads) those each worker set up.
     tile_weight.assign(tiles, 0);
-    for (std::size_t c = 0; c < chunks.size(); ++c)
-      for (int t = 0; t < tiles; ++t) tile_weight[t] += bins[c].count(t);
-    if (parallel) {  // each tile to the worker that set up most of its bin entries
-      std::fill(slot_weight.begin(), slot_weight.end(), 0u);
-      for (std::size_t c = 0; c < chunks.size(); ++c) {
-        uint32_t* w = &slot_weight[static_cast<std::size_t>(chunk_slot[c]) * static_cast<std::size_t>(tiles)];
-        for (int t = 0; t < tiles; ++t) w[t] += bins[c].count(t);
+    if (parallel) std::fill(slot_weight.begin(), slot_weight.end(), 0u);
+    for (std::size_t c = 0; c < chunks.size(); ++c) {
+      uint32_t* by_slot = parallel ? &slot_weight[static_cast<std::size_t>(chunk_slot[c]) * static_cast<std::size_t>(tiles)] : nullptr;
+      for (int t = 0; t < tiles; ++t) {
+        const uint32_t entries = bins[c].count(t);
+        tile_weight[t] += entries;
+        if (by_slot) by_slot[t] += entries;
       }
+    }
+    if (parallel) {  // each tile to the worker that set up most of its bin entries
       for (int t = 0; t < tiles; ++t) {
         int best = t % threads;  // (an empty tile: dealt in turn)
         for (int k = 0; k < threads; ++k)
