@@ -8,6 +8,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <memory>
 #include <set>
 #include <thread>
 #include <vector>
@@ -17,36 +18,73 @@
 namespace tr {
 namespace {
 
-TEST(WorkerPool, RunsAsManyThreadsAsAskedForAtOnce) {
-  for (int threads : {1, 2, 3, 8}) {
-    SCOPED_TRACE(threads);
-    WorkerPool pool(threads);
-    std::atomic<int> started{0};
-    std::atomic<int> at_timeout{0};  // items started when the first one gave up waiting
-    std::vector<int> slot_of(static_cast<std::size_t>(threads), -1);
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-    pool.run([&] {
-      pool.for_each(static_cast<std::size_t>(threads), [&](std::size_t i, int slot) {
-        slot_of[i] = slot;
-        started.fetch_add(1);
-        while (started.load() < threads) {
-          if (std::chrono::steady_clock::now() > deadline) {
-            int none = 0;
-            at_timeout.compare_exchange_strong(none, started.load());
-            return;
-          }
-          std::this_thread::yield();
+// Runs `threads` items on the pool, each waiting until all have started (or the deadline passes):
+// returns how many had started when the first gave up, 0 when all ran at once. Also expects the
+// items, running at once, to have been on distinct threads, so in distinct slots.
+int rendezvous_shortfall(WorkerPool& pool, int threads) {
+  std::atomic<int> started{0};
+  std::atomic<int> at_timeout{0};  // items started when the first one gave up waiting
+  std::vector<int> slot_of(static_cast<std::size_t>(threads), -1);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  pool.run([&] {
+    pool.for_each(static_cast<std::size_t>(threads), [&](std::size_t i, int slot) {
+      slot_of[i] = slot;
+      started.fetch_add(1);
+      while (started.load() < threads) {
+        if (std::chrono::steady_clock::now() > deadline) {
+          int none = 0;
+          at_timeout.compare_exchange_strong(none, started.load());
+          return;
         }
-      });
+        std::this_thread::yield();
+      }
     });
-    EXPECT_EQ(at_timeout.load(), 0) << "only " << at_timeout.load() << " of " << threads << " items ran at once";
-    // Running at once, the items were on distinct threads, and so in distinct slots.
+  });
+  if (at_timeout.load() == 0) {
     const std::set<int> slots(slot_of.begin(), slot_of.end());
     EXPECT_EQ(slots.size(), static_cast<std::size_t>(threads));
     for (const int s : slots) {
       EXPECT_GE(s, 0);
       EXPECT_LT(s, threads);
     }
+  }
+  return at_timeout.load();
+}
+
+TEST(WorkerPool, RunsAsManyThreadsAsAskedForAtOnce) {
+  for (int threads : {1, 2, 3, 8}) {
+    SCOPED_TRACE(threads);
+    WorkerPool pool(threads);
+    const int shortfall = rendezvous_shortfall(pool, threads);
+    EXPECT_EQ(shortfall, 0) << "only " << shortfall << " of " << threads << " items ran at once";
+  }
+}
+
+// Pools of different sizes alive together, as in the byte-identity tests and `tilerast check`
+// (renderers of 1, 2, 3 and 8 threads): each still runs all of its threads, whichever was made
+// first, resized or destroyed. (oneTBB holds every arena to the smallest limit asked for: a 3-thread
+// pool's had held an 8-thread pool beside it to 3 threads.)
+TEST(WorkerPool, PoolsOfSeveralSizesEachRunAllTheirThreads) {
+  auto expect_all = [](WorkerPool& pool, int threads, const char* when) {
+    const int shortfall = rendezvous_shortfall(pool, threads);
+    EXPECT_EQ(shortfall, 0) << when << ": only " << shortfall << " of " << threads << " items ran at once";
+  };
+  {
+    WorkerPool eight(8), three(3), one(1);
+    expect_all(eight, 8, "8 made before 3");
+    expect_all(three, 3, "3 beside 8");
+    three.resize(5);
+    expect_all(eight, 8, "3 resized to 5");
+    expect_all(three, 5, "5 beside 8");
+  }
+  {
+    WorkerPool three(3);
+    auto eight = std::make_unique<WorkerPool>(8);
+    expect_all(*eight, 8, "8 made after 3");
+    eight->resize(6);
+    expect_all(*eight, 6, "8 resized to 6");
+    eight.reset();
+    expect_all(three, 3, "3 after 6 was destroyed");
   }
 }
 

@@ -20,7 +20,6 @@
 
 #ifndef TILERAST_STD_THREADS
 #include <oneapi/tbb/blocked_range.h>
-#include <oneapi/tbb/global_control.h>
 #include <oneapi/tbb/info.h>
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/partitioner.h>
@@ -34,24 +33,17 @@ class WorkClaims;
 class WorkerPool {
  public:
   explicit WorkerPool(int threads) { resize(threads); }
+  ~WorkerPool();
+  WorkerPool(const WorkerPool&) = delete;
+  WorkerPool& operator=(const WorkerPool&) = delete;
 
-  void resize(int threads) {
-    threads_ = threads < 1 ? 1 : threads;
-#ifndef TILERAST_STD_THREADS
-    arena_.terminate();
-    // oneTBB lets all arenas together have one thread per core unless told otherwise: a pool of
-    // more threads than cores (asked for with --threads, or by the tests of thread counts) raises
-    // that limit while it lives, or its extra slots would stay empty (and oneTBB would print a
-    // warning). (When several controls are alive the smallest limit holds, so only pools larger than
-    // the machine set one.)
-    more_threads_than_cores_.reset();
-    if (threads_ > tbb::info::default_concurrency()) {
-      more_threads_than_cores_ = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                                                        static_cast<std::size_t>(threads_));
-    }
-    arena_.initialize(threads_);
-#endif
-  }
+  // oneTBB lets all arenas together have one thread per core unless a tbb::global_control raises
+  // that limit, and where several controls are alive the smallest holds. So a pool of more threads
+  // than cores (asked for with --threads, or by the tests and `tilerast check` of thread counts)
+  // does not hold a control of its own: the pools share one, set to the largest of them alive (a
+  // 3-thread pool's control had held an 8-thread pool beside it to 3 threads, with a warning from
+  // oneTBB). Without it the extra slots would stay empty.
+  void resize(int threads);
   int threads() const { return threads_; }
 
   // Runs f() on the pool's threads (TBB: inside the arena, so stages use only its threads).
@@ -98,7 +90,7 @@ class WorkerPool {
  private:
   int threads_ = 1;
 #ifndef TILERAST_STD_THREADS
-  std::unique_ptr<tbb::global_control> more_threads_than_cores_;  // (declared first: outlives arena_)
+  bool raises_limit_ = false;  // threads_ is above the machine's cores, and counted in the shared limit
   tbb::task_arena arena_;
 #endif
 };
