@@ -12,7 +12,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <filesystem>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -468,12 +467,11 @@ int Demo::run() {
     fixed_size_ = true;
   }
 
-  // Paths on the command line are relative to the working directory (SceneBuilder would take
-  // them as asset names); a name that is no file there is still tried in the assets directory.
-  for (const std::string& m : o_.models)
-    models_.push_back(std::filesystem::exists(m) ? std::filesystem::absolute(m).string() : m);
+  // Paths on the command line are relative to the working directory; a name that is no file there
+  // is tried in the assets directory (SceneBuilder::model_file), as the default models are.
+  models_ = o_.models;
   if (models_.empty()) models_.assign(std::begin(kDefaultModels), std::end(kDefaultModels));
-  builder_.model(models_.front());  // a bad first model fails here, before the screen is taken
+  builder_.model_file(models_.front());  // a bad first model fails here, before the screen is taken
   for (const std::string& w : builder_.warnings()) std::fprintf(stderr, "tilerast: warning: %s\n", w.c_str());
   settings_ = o_.common.settings(ShadingMode::Phong);
   projection_ = o_.common.projection_kind();

@@ -1,6 +1,7 @@
 #include "scene/canonical_scenes.h"
 
 #include <cmath>
+#include <filesystem>
 #include <stdexcept>
 
 #include "scene/procedural.h"
@@ -91,8 +92,25 @@ Scene SceneBuilder::build(const SceneSpec& spec, int frame, Projection projectio
   return orbit_scene(m, frame, spec.width, spec.height, projection);
 }
 
+const Model& SceneBuilder::model_file(const std::string& path) {
+  auto it = file_keys_.find(path);  // (the demo asks every frame: resolved once)
+  if (it == file_keys_.end()) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    std::string key = path;  // an asset's name when no file is there but one is in the assets
+    if (path.empty() || path[0] == '/' || fs::exists(path, ec) || !fs::exists(asset_dir_ + "/" + path, ec)) {
+      // As given, made absolute so that model() does not take it for an asset name (and a missing
+      // file's error names the path the user can look for).
+      const fs::path absolute = fs::absolute(path, ec);
+      if (!ec && !path.empty()) key = absolute.lexically_normal().string();
+    }
+    it = file_keys_.emplace(path, std::move(key)).first;
+  }
+  return model(it->second);
+}
+
 Scene SceneBuilder::build_model(const std::string& path, int frame, int width, int height, Projection projection) {
-  return orbit_scene(model(path), frame, width, height, projection);
+  return orbit_scene(model_file(path), frame, width, height, projection);
 }
 
 }  // namespace tr

@@ -29,12 +29,15 @@ class SceneBuilder {
 
   // Frame k of a canonical scene: the model rotated k degrees about +Y, SCENES.md's camera and light.
   Scene build(const SceneSpec& spec, int frame, Projection projection = Projection::Perspective);
-  // Any OBJ with the same placement, camera and light conventions.
+  // Any OBJ (a path as model_file() takes it) with the same placement, camera and light conventions.
   Scene build_model(const std::string& path, int frame, int width, int height,
                     Projection projection = Projection::Perspective);
 
-  // Loads (once) a model by asset-relative name or path; normalized placement applied.
+  // Loads (once) a model by asset-relative name (or absolute path); normalized placement applied.
   const Model& model(const std::string& key);
+  // The same for a path a user gave: relative to the working directory, and when no file is there,
+  // to the assets directory (so `--model teapot.obj` finds the bundled teapot from anywhere).
+  const Model& model_file(const std::string& path);
   const std::vector<std::string>& warnings() const { return warnings_; }
   const std::string& asset_dir() const { return asset_dir_; }
 
@@ -43,6 +46,7 @@ class SceneBuilder {
 
   std::string asset_dir_;
   std::map<std::string, std::unique_ptr<Model>> models_;
+  std::map<std::string, std::string> file_keys_;  // model_file()'s paths, resolved
   std::vector<std::string> warnings_;
 };
 
