@@ -12,6 +12,7 @@ using Command = std::function<int()>;
 Command add_render_command(CLI::App& app);
 Command add_info_command(CLI::App& app);
 Command add_demo_command(CLI::App& app);
+Command add_check_command(CLI::App& app);
 
 // Parses "WxH" (e.g. 1920x1080). Throws CLI::ValidationError with a clear message.
 void parse_size(const std::string& text, int& width, int& height);

@@ -1,4 +1,5 @@
-// tilerast: render (to PNG), demo (in the terminal), info (CPU and backend).
+// tilerast: render (to PNG), demo (in the terminal), check (every backend against the scalar
+// reference), info (CPU and backend).
 #include <cstdio>
 #include <exception>
 
@@ -15,6 +16,7 @@ int main(int argc, char** argv) {
   };
   add(tr::cli::add_render_command);
   add(tr::cli::add_demo_command);
+  add(tr::cli::add_check_command);
   add(tr::cli::add_info_command);
   try {
     app.parse(argc, argv);

@@ -11,10 +11,7 @@ void CommonOptions::add_to(CLI::App& cmd) {
   cmd.add_option("--shading", shading, "unlit, flat, gouraud or phong (default: the scene's)")
       ->check(CLI::IsMember({"unlit", "flat", "gouraud", "phong"}));
   cmd.add_option("--projection", projection, "perspective or ortho")->check(CLI::IsMember({"perspective", "ortho"}));
-  cmd.add_option("--primitives", primitives, "triangles, wireframe or points")
-      ->check(CLI::IsMember({"triangles", "wireframe", "points"}));
-  cmd.add_option("--cull", cull, "back, front or none")->check(CLI::IsMember({"back", "front", "none"}));
-  cmd.add_flag("--bilinear", bilinear, "Bilinear texture filtering (nearest by default)");
+  add_settings_to(cmd);
   cmd.add_option("--backend", backend, "scalar, sse41, avx2, avx512 or auto (the best this CPU has)")
       ->check(CLI::IsMember({"auto", "scalar", "sse41", "avx2", "avx512"}));
   cmd.add_option("--threads", threads, "Worker threads (0 = every core)")->check(CLI::Range(0, 256));
@@ -23,13 +20,24 @@ void CommonOptions::add_to(CLI::App& cmd) {
   cmd.add_flag("-v,--verbose", verbose, "Print the frame statistics and the time of each stage");
 }
 
+void CommonOptions::add_settings_to(CLI::App& cmd) {
+  cmd.add_option("--primitives", primitives, "triangles, wireframe or points")
+      ->check(CLI::IsMember({"triangles", "wireframe", "points"}));
+  cmd.add_option("--cull", cull, "back, front or none")->check(CLI::IsMember({"back", "front", "none"}));
+  cmd.add_flag("--bilinear", bilinear, "Bilinear texture filtering (nearest by default)");
+}
+
+ShadingMode shading_mode(const std::string& name, ShadingMode otherwise) {
+  if (name == "unlit") return ShadingMode::Unlit;
+  if (name == "flat") return ShadingMode::Flat;
+  if (name == "gouraud") return ShadingMode::Gouraud;
+  if (name == "phong") return ShadingMode::Phong;
+  return otherwise;
+}
+
 RenderSettings CommonOptions::settings(ShadingMode scene_default) const {
   RenderSettings s;
-  s.shading = scene_default;
-  if (shading == "unlit") s.shading = ShadingMode::Unlit;
-  if (shading == "flat") s.shading = ShadingMode::Flat;
-  if (shading == "gouraud") s.shading = ShadingMode::Gouraud;
-  if (shading == "phong") s.shading = ShadingMode::Phong;
+  s.shading = shading_mode(shading, scene_default);
   s.primitives = primitives == "wireframe" ? PrimitiveMode::Wireframe
                  : primitives == "points"  ? PrimitiveMode::Points
                                            : PrimitiveMode::Triangles;

@@ -1,5 +1,6 @@
 #pragma once
-// Options shared by `render` and `demo`: shading, projection, backend, threads, tiles.
+// Options shared by `render`, `demo` and `info` (and in part `check`): shading, projection, backend,
+// threads, tiles.
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -15,11 +16,15 @@ struct CommonOptions {
   int threads = 0, tile_size = 0;
   bool bilinear = false, verbose = false;
 
-  void add_to(CLI::App& cmd);
+  void add_to(CLI::App& cmd);           // every option below
+  void add_settings_to(CLI::App& cmd);  // --primitives, --cull and --bilinear only
   RenderSettings settings(ShadingMode scene_default) const;
   RendererConfig renderer_config() const;  // throws std::invalid_argument for a backend the CPU lacks
   Projection projection_kind() const;
 };
+
+// unlit, flat, gouraud or phong; `otherwise` for any other name (an option left empty).
+ShadingMode shading_mode(const std::string& name, ShadingMode otherwise);
 
 void print_stats(const FrameStats& s);
 void print_stages(const char* title, const StageTimes& t);  // one line: each stage's milliseconds

@@ -24,6 +24,7 @@
 
 #include "backend.h"
 #include "pipeline/fixed_point.h"
+#include "pipeline/frame_compare.h"
 #include "pipeline/framebuffer.h"
 #include "pipeline/raster.h"
 #include "pipeline/setup.h"
@@ -110,34 +111,6 @@ std::string hex(uint32_t v) {
   return buf;
 }
 
-// Empty when the visible width x height regions match byte for byte (colour, and depth bitwise);
-// otherwise where and how they first differ, and how many pixels differ.
-std::string compare_buffers(const Framebuffer& ref, const Framebuffer& got) {
-  if (ref.width() != got.width() || ref.height() != got.height()) return "frame sizes differ";
-  const std::size_t row_bytes = static_cast<std::size_t>(ref.width()) * 4;
-  std::string first;
-  uint64_t color_diffs = 0, depth_diffs = 0;
-  for (int y = 0; y < ref.height(); ++y) {
-    const bool color_same = std::memcmp(ref.color_row(y), got.color_row(y), row_bytes) == 0;
-    const bool depth_same = std::memcmp(ref.depth_row(y), got.depth_row(y), row_bytes) == 0;
-    if (color_same && depth_same) continue;
-    for (int x = 0; x < ref.width(); ++x) {
-      const uint32_t rc = ref.pixel(x, y), gc = got.pixel(x, y);
-      const uint32_t rd = float_bits(ref.depth(x, y)), gd = float_bits(got.depth(x, y));
-      color_diffs += rc != gc;
-      depth_diffs += rd != gd;
-      if ((rc != gc || rd != gd) && first.empty()) {
-        first = "first difference at pixel (" + std::to_string(x) + ", " + std::to_string(y) + "): colour " + hex(rc) +
-                " (reference) vs " + hex(gc) + ", depth bits " + hex(rd) + " (" + std::to_string(ref.depth(x, y)) +
-                ") vs " + hex(gd) + " (" + std::to_string(got.depth(x, y)) + ")";
-      }
-    }
-  }
-  if (first.empty()) return {};
-  return first + "; " + std::to_string(color_diffs) + " colour and " + std::to_string(depth_diffs) +
-         " depth values differ";
-}
-
 uint64_t hash_frame(const Framebuffer& fb) {
   uint64_t h = 1469598103934665603ull;
   auto mix = [&h](const void* p, std::size_t n) {
@@ -184,7 +157,7 @@ FrameStats expect_matches_reference(const Case& c, const std::vector<Config>& co
     got.clear(0xdeadbeefu, -1.0f);  // stale contents must not survive
     FrameStats stats;
     renderer_for(cfg).render(*c.scene, c.settings, got, &stats);
-    const std::string diff = compare_buffers(ref, got);
+    const std::string diff = compare_frames(ref, got).describe();
     EXPECT_TRUE(diff.empty()) << c.label << ", " << describe(cfg) << ": " << diff;
     EXPECT_EQ(stats.pixels_shaded, ref_stats.pixels_shaded) << c.label << ", " << describe(cfg);
     EXPECT_EQ(stats.pixels_covered, ref_stats.pixels_covered) << c.label << ", " << describe(cfg);
@@ -230,6 +203,39 @@ SceneSpec reduced(const SceneSpec& s) {
     r.height = 270;
   }
   return r;
+}
+
+// What every comparison below (and `tilerast check`) reports: the first differing pixel in row
+// order, how many colours and depths differ (depth by its bits, so -0 is not 0), nothing of the
+// rows' padding.
+TEST(FrameCompare, ReportsTheFirstDifferenceAndCountsBothBuffers) {
+  Framebuffer a(21, 9), b(21, 9);
+  a.clear(0xff204060u, 0.5f);
+  b.clear(0xff204060u, 0.5f);
+  ASSERT_GT(a.stride(), a.width());  // rows are padded: the padding must not count
+  b.color_row(4)[a.width()] = 0x12345678u;
+  b.depth_row(4)[a.width()] = 9.0f;
+  EXPECT_TRUE(compare_frames(a, b).identical());
+  EXPECT_EQ(compare_frames(a, b).describe(), "");
+
+  b.depth_row(2)[7] = -0.0f;
+  a.depth_row(2)[7] = 0.0f;
+  b.color_row(6)[3] = 0xff204061u;
+  b.depth_row(6)[3] = 0.25f;
+  b.color_row(8)[20] = 0u;
+  const FrameDifference d = compare_frames(a, b);
+  EXPECT_FALSE(d.identical());
+  EXPECT_EQ(d.x, 7);
+  EXPECT_EQ(d.y, 2);
+  EXPECT_EQ(d.color_pixels, 2u);
+  EXPECT_EQ(d.depth_pixels, 2u);
+  EXPECT_EQ(d.describe(),
+            "first difference at pixel (7, 2): colour ff204060 (reference) vs ff204060, depth 00000000 (0) vs 80000000 "
+            "(-0); 2 colour and 2 depth values differ");
+
+  Framebuffer c(21, 10);
+  EXPECT_TRUE(compare_frames(a, c).sizes_differ);
+  EXPECT_EQ(compare_frames(a, c).describe(), "the frame sizes differ");
 }
 
 TEST_P(BackendBitExact, CanonicalScenesMatchScalar) {
@@ -542,7 +548,7 @@ TEST_P(BackendBitExact, BandedFramesCountLikeOneThread) {
       got.clear(0xdeadbeefu, -1.0f);
       Renderer(RendererConfig{b, threads, 16}).render(scene, st, got, &sn);
       const std::string what = std::string(backend_name(b)) + ", " + std::to_string(threads) + " threads, camera at " + std::to_string(distance);
-      EXPECT_TRUE(compare_buffers(ref, got).empty()) << what;
+      EXPECT_TRUE(compare_frames(ref, got).describe().empty()) << what;
       expect_same_triangle_fates(sn, s1, what);
       EXPECT_EQ(sn.bin_entries, s1.bin_entries) << what;
       EXPECT_EQ(sn.full_tile_entries, s1.full_tile_entries) << what;
@@ -580,7 +586,7 @@ TEST_P(BackendBitExact, BandedFramesOfSeveralInstancesMatchOneThread) {
       got.clear(0xdeadbeefu, -1.0f);
       Renderer(RendererConfig{b, threads, tile}).render(scene, st, got, &sn);
       const std::string what = std::string(backend_name(b)) + ", " + std::to_string(threads) + " threads, tile " + std::to_string(tile);
-      EXPECT_TRUE(compare_buffers(ref, got).empty()) << what;
+      EXPECT_TRUE(compare_frames(ref, got).describe().empty()) << what;
       expect_same_triangle_fates(sn, s1, what);
       EXPECT_EQ(sn.pixels_shaded, s1.pixels_shaded) << what;
     }
@@ -613,7 +619,7 @@ TEST_P(BackendBitExact, BandedFramesDealtByCostMatchOneThread) {
           banded.render(scene, st, got, &sn);
           const std::string what = std::string(name) + ", " + backend_name(b) + ", " + std::to_string(threads) +
                                    " threads, tile " + std::to_string(tile) + ", frame " + std::to_string(frame);
-          EXPECT_TRUE(compare_buffers(ref, got).empty()) << what;
+          EXPECT_TRUE(compare_frames(ref, got).describe().empty()) << what;
           expect_same_triangle_fates(sn, s1, what);
           EXPECT_EQ(sn.bin_entries, s1.bin_entries) << what;
           if (HasFailure()) return;

@@ -20,9 +20,10 @@ struct Result {
   std::string out;  // stdout and stderr together
 };
 
-// Runs the built binary with `args` (a shell fragment), capturing its output.
-Result run(const std::string& args) {
-  const std::string cmd = std::string("'") + TILERAST_BINARY + "' " + args + " 2>&1";
+// Runs the built binary with `args` (a shell fragment), capturing its output; `env` (such as
+// "env NAME=value") goes before it.
+Result run(const std::string& args, const std::string& env = "") {
+  const std::string cmd = env + " '" + TILERAST_BINARY + "' " + args + " 2>&1";
   Result r;
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
@@ -182,6 +183,22 @@ TEST(Cli, FramesPrintsOneTimingLine) {
   for (const char* word : {", vertex ", ", primitive ", ", raster ", ", lines "}) EXPECT_NE(v.out.find(word), std::string::npos) << word << v.out;
 }
 
+// --model paths are relative to the working directory (README: `render --model assets/teapot.obj`
+// from the checkout had looked for assets/assets/teapot.obj); a name that is no file there is
+// looked for in the assets directory, and a missing file's error names it under the directory.
+TEST(Cli, ModelPathsAreRelativeToTheWorkingDirectory) {
+  TempDir dir;
+  dir.write("here.obj", "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1 2 3\n");
+  const std::string in_dir = "cd '" + dir.file("") + "' &&";
+  const Result here = run("render --model here.obj --size 32x32 --out out.png", in_dir);
+  EXPECT_EQ(here.code, 0) << here.out;
+  EXPECT_TRUE(fs::exists(dir.file("out.png")));
+  const Result asset = run("render --model teapot.obj --size 32x32 --out teapot.png", in_dir);
+  EXPECT_EQ(asset.code, 0) << asset.out;
+  const Result missing = run("render --model sub/../nothing.obj --size 32x32 --out x.png", in_dir);
+  expect_error(missing, fs::path(dir.file("nothing.obj")).lexically_normal().string() + ": file not found");
+}
+
 // A model whose material names a missing texture renders with its Kd colour and a warning line.
 TEST(Cli, MissingTextureIsAWarningInBothRenderModes) {
   TempDir dir;
@@ -191,12 +208,43 @@ TEST(Cli, MissingTextureIsAWarningInBothRenderModes) {
   EXPECT_EQ(one.code, 0) << one.out;
   EXPECT_NE(one.out.find("tilerast: warning: "), std::string::npos) << one.out;
   EXPECT_NE(one.out.find("no_such_texture.png"), std::string::npos) << one.out;
-  // BUG (demo/cmd_render.cpp, run_render): with --frames the warnings are never printed. The only
-  // warnings loop on that path runs before the first build() has loaded the model (SceneBuilder
-  // loads lazily), so builder.warnings() is still empty there. Expected to fail until fixed.
+  // With --frames too (the warnings are read after the frames: the model loads on the first one).
   const Result timed = run("render --model '" + obj + "' --size 32x32 --frames 1");
   EXPECT_EQ(timed.code, 0) << timed.out;
   EXPECT_NE(timed.out.find("tilerast: warning: "), std::string::npos) << timed.out;
+}
+
+// `check`: every configuration asked for against the scalar reference; exit 0 when all are
+// identical, 1 when one differs (a pixel changed on purpose here), 2 on an error.
+TEST(Cli, CheckComparesEveryConfigurationWithTheReference) {
+  const Result ok = run("check --scene spot-console --frame 0,17 --threads 1,3 --tile-size 16,64");
+  ASSERT_EQ(ok.code, 0) << ok.out;
+  EXPECT_NE(ok.out.find("spot-console 240x134 frame 17 phong perspective: identical in all"), std::string::npos) << ok.out;
+  EXPECT_NE(ok.out.find("identical: 2 frames x "), std::string::npos) << ok.out;
+
+  TempDir dir;
+  const std::string obj = dir.write("t.obj", "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1 2 3\n");
+  const Result model = run("check --model '" + obj + "' --size 40x30 --frame 5 --shading all --projection all -v");
+  ASSERT_EQ(model.code, 0) << model.out;
+  EXPECT_NE(model.out.find("identical: 8 frames x "), std::string::npos) << model.out;  // 4 shadings x 2 projections
+  EXPECT_NE(model.out.find(" ms)\n"), std::string::npos) << model.out;              // -v: a line per configuration
+
+  const Result differs = run("check --scene spot-console --frame 3 --threads 2,3 --tile-size 32 --backend scalar",
+                             "env TILERAST_TEST_CHECK_CORRUPT=1");
+  EXPECT_EQ(differs.code, 1) << differs.out;
+  EXPECT_NE(differs.out.find("frame 3 phong perspective: 1 of 2 differ"), std::string::npos) << differs.out;
+  EXPECT_NE(differs.out.find("scalar, 2 threads, tile 32: first difference at pixel (120, 67): colour "), std::string::npos)
+      << differs.out;
+  EXPECT_NE(differs.out.find("; 1 colour and 0 depth values differ"), std::string::npos) << differs.out;
+  EXPECT_NE(differs.out.find("DIFFERENT: 1 of 2 renders (1 of 1 frames)"), std::string::npos) << differs.out;
+
+  for (const char* args : {"check --scene no-such-scene", "check --model /no/such/model.obj", "check --size 0x5"}) {
+    const Result r = run(args);
+    expect_error(r, "");
+    EXPECT_EQ(r.code, 2) << args << ": " << r.out;
+  }
+  EXPECT_EQ(run("check --backend bogus").code, 2);
+  EXPECT_EQ(run("check --threads 0").code, 2);
 }
 
 TEST(Cli, InfoDescribesTheCpu) {
