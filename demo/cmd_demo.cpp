@@ -471,7 +471,10 @@ int Demo::run() {
   // is tried in the assets directory (SceneBuilder::model_file), as the default models are.
   models_ = o_.models;
   if (models_.empty()) models_.assign(std::begin(kDefaultModels), std::end(kDefaultModels));
-  builder_.model_file(models_.front());  // a bad first model fails here, before the screen is taken
+  // Every model loads before the screen is taken: a bad one is a one-line error here (switching to
+  // it with n had ended the demo mid-run), and each one's warnings are printed (only the first
+  // model's had been). The five assets take about 0.1 s.
+  for (const std::string& m : models_) builder_.model_file(m);
   for (const std::string& w : builder_.warnings()) std::fprintf(stderr, "tilerast: warning: %s\n", w.c_str());
   settings_ = o_.common.settings(ShadingMode::Phong);
   projection_ = o_.common.projection_kind();

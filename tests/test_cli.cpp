@@ -247,6 +247,20 @@ TEST(Cli, CheckComparesEveryConfigurationWithTheReference) {
   EXPECT_EQ(run("check --threads 0").code, 2);
 }
 
+// The demo loads every model it is given before it writes anything: a bad one anywhere in the list
+// is a one-line error (switching to it with n had ended the demo mid-run), and every model's
+// warnings are printed (only the first model's had been).
+TEST(Cli, DemoLoadsEveryModelBeforeTakingTheScreen) {
+  expect_error(run("demo cow.obj /no/such/model.obj --frames 1 --color truecolor"), "/no/such/model.obj: file not found");
+  TempDir dir;
+  dir.write("m.mtl", "newmtl m\nKd 0.5 0.5 0.5\nmap_Kd no_such_texture.png\n");
+  const std::string obj = dir.write("m.obj", "mtllib m.mtl\nusemtl m\nv -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1 2 3\n");
+  const Result r = run("demo cow.obj '" + obj + "' --frames 1 --size 8x8 --color truecolor");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("tilerast: warning: "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("no_such_texture.png"), std::string::npos) << r.out;
+}
+
 TEST(Cli, InfoDescribesTheCpu) {
   const Result r = run("info");
   ASSERT_EQ(r.code, 0) << r.out;
