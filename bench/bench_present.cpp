@@ -1,6 +1,7 @@
 // Console presenter: bytes per frame and encode time on a 240x134 frame sequence (a 1920x1080
-// terminal with 8x16 cells shows 240x67 cells). The frames are a synthetic turning, shaded shape
-// for now; the real renderer's spot-console frames replace them once the pipeline renders.
+// terminal with 8x16 cells shows 240x67 cells). The frames here are a synthetic turning shape, flat
+// (only its edges change) or shaded (its whole inside changes): the encoder's two extremes, apart
+// from the renderer. Present/spot-console (bench_scenes.cpp) encodes the renderer's real frames.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
