@@ -32,3 +32,10 @@ endif()
 if(TILERAST_BUILD_FUZZERS)
   add_subdirectory(fuzz)
 endif()
+
+# `cmake --install build/release [--prefix DIR]`: the program, and the assets where it looks for them
+# (<prefix>/share/tilerast/assets beside <prefix>/bin; see default_asset_dir in
+# core/scene/canonical_scenes.h).
+include(GNUInstallDirs)
+install(TARGETS tilerast RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY assets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/tilerast/assets)

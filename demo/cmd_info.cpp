@@ -3,6 +3,7 @@
 
 #include "commands.h"
 #include "options.h"
+#include "scene/canonical_scenes.h"
 
 namespace tr::cli {
 
@@ -18,6 +19,7 @@ Command add_info_command(CLI::App& app) {
     for (Backend b : supported_backends()) std::printf("%s ", backend_name(b));
     std::printf("\nbackend:   %s\nthreads:   %d\ntile size: %d at 1920x1080, %d at 240x134\n", backend_name(r.backend()),
                 r.threads(), r.tile_size_for(1920, 1080), r.tile_size_for(240, 134));
+    std::printf("assets:    %s\n", default_asset_dir().c_str());
     return 0;
   };
 }

@@ -20,10 +20,9 @@ struct Result {
   std::string out;  // stdout and stderr together
 };
 
-// Runs the built binary with `args` (a shell fragment), capturing its output; `env` (such as
-// "env NAME=value") goes before it.
-Result run(const std::string& args, const std::string& env = "") {
-  const std::string cmd = env + " '" + TILERAST_BINARY + "' " + args + " 2>&1";
+// Runs a shell command, capturing its output (stdout and stderr together).
+Result shell(const std::string& command) {
+  const std::string cmd = command + " 2>&1";
   Result r;
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
@@ -33,6 +32,12 @@ Result run(const std::string& args, const std::string& env = "") {
   const int status = pclose(p);
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
+}
+
+// Runs the built binary with `args` (a shell fragment); `env` (such as "env NAME=value") goes
+// before it.
+Result run(const std::string& args, const std::string& env = "") {
+  return shell(env + " '" + TILERAST_BINARY + "' " + args);
 }
 
 // A per-test scratch directory.
@@ -261,11 +266,39 @@ TEST(Cli, DemoLoadsEveryModelBeforeTakingTheScreen) {
   EXPECT_NE(r.out.find("no_such_texture.png"), std::string::npos) << r.out;
 }
 
+// `cmake --install` puts the program in <prefix>/bin and the assets in <prefix>/share/tilerast/assets,
+// where the program looks first (a checkout's assets/ otherwise); TILERAST_ASSETS overrides both.
+// Each stand-in teapot here has its own triangle count, so -v shows which one was read.
+TEST(Cli, AnInstalledProgramFindsItsAssetsBesideIt) {
+  TempDir dir;
+  fs::create_directories(dir.file("prefix/bin"));
+  fs::create_directories(dir.file("prefix/share/tilerast/assets"));
+  fs::copy_file(TILERAST_BINARY, dir.file("prefix/bin/tilerast"));
+  fs::permissions(dir.file("prefix/bin/tilerast"), fs::perms::owner_all, fs::perm_options::add);
+  const std::string one = "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1 2 3\n";
+  dir.write("prefix/share/tilerast/assets/teapot.obj", one);
+  fs::create_directories(dir.file("other"));
+  dir.write("other/teapot.obj", one + "f 1 3 2\n");
+  const std::string args = " render --model teapot.obj --size 16x16 --frames 1 --cull none -v";
+  const Result installed = shell("cd '" + dir.file("") + "' && ./prefix/bin/tilerast" + args);
+  ASSERT_EQ(installed.code, 0) << installed.out;
+  EXPECT_NE(installed.out.find("triangles: 1 submitted"), std::string::npos) << installed.out;
+  const Result overridden = shell("cd '" + dir.file("") + "' && env TILERAST_ASSETS='" + dir.file("other") + "' ./prefix/bin/tilerast" + args);
+  ASSERT_EQ(overridden.code, 0) << overridden.out;
+  EXPECT_NE(overridden.out.find("triangles: 2 submitted"), std::string::npos) << overridden.out;
+  // The build's own program reads the checkout's teapot (far more than two triangles).
+  const Result checkout = run(args.substr(1));
+  ASSERT_EQ(checkout.code, 0) << checkout.out;
+  EXPECT_EQ(checkout.out.find("triangles: 1 submitted"), std::string::npos) << checkout.out;
+  EXPECT_EQ(checkout.out.find("triangles: 2 submitted"), std::string::npos) << checkout.out;
+}
+
 TEST(Cli, InfoDescribesTheCpu) {
   const Result r = run("info");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("scalar"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("tile size"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\nassets:    /"), std::string::npos) << r.out;
 }
 
 }  // namespace

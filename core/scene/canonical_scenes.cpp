@@ -1,6 +1,7 @@
 #include "scene/canonical_scenes.h"
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <stdexcept>
 
@@ -42,6 +43,22 @@ Camera canonical_camera(int width, int height, Projection projection) {
   cam.set_perspective(kFovY, aspect, kNear, kFar);
   cam.set_projection(projection);
   return cam;
+}
+
+const std::string& default_asset_dir() {
+  static const std::string dir = [] {
+    namespace fs = std::filesystem;
+    const char* env = std::getenv("TILERAST_ASSETS");
+    if (env && *env) return std::string(env);
+    std::error_code ec;
+    const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+    if (!ec) {
+      const fs::path installed = exe.parent_path().parent_path() / "share" / "tilerast" / "assets";
+      if (fs::is_directory(installed, ec)) return installed.string();
+    }
+    return std::string(TILERAST_ASSET_DIR);
+  }();
+  return dir;
 }
 
 SceneBuilder::SceneBuilder(std::string asset_dir) : asset_dir_(std::move(asset_dir)) {}

@@ -23,9 +23,15 @@ const std::vector<SceneSpec>& canonical_scenes();
 const SceneSpec* find_scene(std::string_view name);  // null when unknown
 std::string canonical_scene_list();                  // "bunny-1080p, spot-1080p, ..."
 
+// Where the models of the canonical scenes (and asset names given as --model) are: the directory in
+// TILERAST_ASSETS when it is set; else, for an installed tilerast, <prefix>/share/tilerast/assets
+// beside the running program's <prefix>/bin; else the checkout's assets/ (TILERAST_ASSET_DIR, fixed
+// at build time). Worked out once.
+const std::string& default_asset_dir();
+
 class SceneBuilder {
  public:
-  explicit SceneBuilder(std::string asset_dir = TILERAST_ASSET_DIR);
+  explicit SceneBuilder(std::string asset_dir = default_asset_dir());
 
   // Frame k of a canonical scene: the model rotated k degrees about +Y, SCENES.md's camera and light.
   Scene build(const SceneSpec& spec, int frame, Projection projection = Projection::Perspective);
