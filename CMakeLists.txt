@@ -35,7 +35,17 @@ endif()
 
 # `cmake --install build/release [--prefix DIR]`: the program, and the assets where it looks for them
 # (<prefix>/share/tilerast/assets beside <prefix>/bin; see default_asset_dir in
-# core/scene/canonical_scenes.h).
+# core/scene/canonical_scenes.h); the library, its headers and its CMake package (tilerast::tilerast).
 include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
 install(TARGETS tilerast RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY assets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/tilerast/assets)
+install(TARGETS tilerast_core EXPORT tilerastTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY core/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tilerast FILES_MATCHING PATTERN "*.h")
+set(TILERAST_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/tilerast)
+install(EXPORT tilerastTargets NAMESPACE tilerast:: DESTINATION ${TILERAST_CMAKE_DIR})
+configure_package_config_file(cmake/tilerastConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/tilerastConfig.cmake
+                              INSTALL_DESTINATION ${TILERAST_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/tilerastConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/tilerastConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/tilerastConfigVersion.cmake
+        DESTINATION ${TILERAST_CMAKE_DIR})
