@@ -41,16 +41,6 @@ struct Case {
   Projection projection;
 };
 
-const char* shading_name(ShadingMode m) {
-  switch (m) {
-    case ShadingMode::Unlit: return "unlit";
-    case ShadingMode::Flat: return "flat";
-    case ShadingMode::Gouraud: return "gouraud";
-    case ShadingMode::Phong: return "phong";
-  }
-  return "?";
-}
-
 std::vector<ShadingMode> shadings_of(const std::vector<std::string>& names, ShadingMode scene_default) {
   if (names.empty()) return {scene_default};
   std::vector<ShadingMode> out;

@@ -65,12 +65,7 @@ void apply_look(int look, RenderSettings& s) {
 const char* look_name(const RenderSettings& s) {
   if (s.primitives == PrimitiveMode::Wireframe) return "wireframe";
   if (s.primitives == PrimitiveMode::Points) return "points";
-  switch (s.shading) {
-    case ShadingMode::Unlit: return "unlit";
-    case ShadingMode::Flat: return "flat";
-    case ShadingMode::Gouraud: return "gouraud";
-    default: return "phong";
-  }
+  return shading_name(s.shading);
 }
 int look_index(const RenderSettings& s) {
   const char* name = look_name(s);

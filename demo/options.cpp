@@ -28,11 +28,7 @@ void CommonOptions::add_settings_to(CLI::App& cmd) {
 }
 
 ShadingMode shading_mode(const std::string& name, ShadingMode otherwise) {
-  if (name == "unlit") return ShadingMode::Unlit;
-  if (name == "flat") return ShadingMode::Flat;
-  if (name == "gouraud") return ShadingMode::Gouraud;
-  if (name == "phong") return ShadingMode::Phong;
-  return otherwise;
+  return parse_shading(name).value_or(otherwise);
 }
 
 RenderSettings CommonOptions::settings(ShadingMode scene_default) const {

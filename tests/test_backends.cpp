@@ -66,16 +66,6 @@ bool quick_mode() {
   return quick;
 }
 
-const char* mode_name(ShadingMode m) {
-  switch (m) {
-    case ShadingMode::Unlit: return "unlit";
-    case ShadingMode::Flat: return "flat";
-    case ShadingMode::Gouraud: return "gouraud";
-    case ShadingMode::Phong: return "phong";
-  }
-  return "?";
-}
-
 struct Config {
   Backend backend;
   int threads, tile;
@@ -253,7 +243,7 @@ TEST_P(BackendBitExact, CanonicalScenesMatchScalar) {
           RenderSettings st;
           st.shading = mode;
           const std::string label = spec.name + " " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
-                                    " frame " + std::to_string(frame) + " " + mode_name(mode) + " " +
+                                    " frame " + std::to_string(frame) + " " + shading_name(mode) + " " +
                                     (proj == Projection::Perspective ? "perspective" : "orthographic");
           SCOPED_TRACE(label);
           // The whole threads x tiles matrix on the scene's own shading in perspective, a rotating
@@ -284,7 +274,7 @@ TEST_P(BackendBitExact, Sphere1mMatchesScalar) {
     const Scene scene = builder().build(spec, v.frame, v.proj);
     RenderSettings st;
     st.shading = v.mode;
-    const std::string label = "sphere-1m 480x270 frame " + std::to_string(v.frame) + " " + mode_name(v.mode);
+    const std::string label = "sphere-1m 480x270 frame " + std::to_string(v.frame) + " " + shading_name(v.mode);
     SCOPED_TRACE(label);
     expect_matches_reference({label, &scene, st, spec.width, spec.height}, some_configs(b, quick ? 1 : 2, rotate));
     rotate += 2;
@@ -500,7 +490,7 @@ TEST_P(BackendBitExact, RandomSoupsMatchScalar) {
     o.texture = r % 3;
     o.point_lights = (r == 3 || r == 7) ? 2 + r / 4 : 0;
     o.materials = r % 3 == 1 ? 3 : 1;  // (runs 1, 4 and 7: flat, unlit, Phong with point lights)
-    SCOPED_TRACE("soup seed " + std::to_string(o.seed) + " (" + mode_name(o.mode) + ", texture " +
+    SCOPED_TRACE("soup seed " + std::to_string(o.seed) + " (" + shading_name(o.mode) + ", texture " +
                  std::to_string(o.texture) + ", materials " + std::to_string(o.materials) + ", point lights " + std::to_string(o.point_lights) +
                  (o.proj == Projection::Orthographic ? ", orthographic)" : ", perspective)"));
     const Model model = make_soup(o);

@@ -2,10 +2,17 @@
 // Everything the raster stage needs to shade one draw (one instance x material), resolved once per
 // frame so the pixel loops read plain numbers. Plain data only: SIMD kernels include this header.
 #include <cstdint>
+#include <optional>
+#include <string_view>
 
 namespace tr {
 
 enum class ShadingMode : uint8_t { Unlit, Flat, Gouraud, Phong };
+
+// "unlit", "flat", "gouraud", "phong", and back (nullopt for any other name). Out of line
+// (draw_state.cpp): SIMD translation units include this header with their own flags.
+const char* shading_name(ShadingMode m);
+std::optional<ShadingMode> parse_shading(std::string_view name);
 
 // How a draw fetches its base colour (a compile-time parameter of the pixel loops).
 enum class TexFilter : uint8_t { None, Nearest, Bilinear };
