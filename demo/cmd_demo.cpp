@@ -25,6 +25,7 @@
 #include "present/console_presenter.h"
 #include "present/png_writer.h"
 #include "present/terminal.h"
+#include "present/terminal_flow.h"
 #include "renderer.h"
 #include "scene/canonical_scenes.h"
 
@@ -176,6 +177,7 @@ class Demo {
   void stop_presenting();
   bool quit_signalled() const { return term_ && term_->quit_requested(); }
   void hold_last_frame();
+  void wait_for_answers();  // before the terminal is given back: the answers still on their way
   void print_statistics(double seconds) const;
 
   DemoOptions& o_;
@@ -210,6 +212,10 @@ class Demo {
   bool in_flight_ = false;
   PresentOutcome outcome_;
   const FrameSlot* last_presented_ = nullptr;
+  // Frames on their way to the terminal (present/terminal_flow.h): only on a terminal, which
+  // answers the status request that ends each frame.
+  TerminalFlow flow_;
+  double waited_ms_ = 0.0;  // for the terminal to take frames
   bool output_failed_ = false;
   std::string output_error_;
 
@@ -245,6 +251,7 @@ void Demo::handle_event(const InputEvent& e) {
       pitch_ += kDragStepDeg * e.dy;
       break;
     case Key::Escape: quit_ = true; break;
+    case Key::StatusReport: flow_.answered(Clock::now()); break;
     case Key::Ctrl:
       if (e.ch == 'l') invalidate_ = true;
       break;
@@ -375,6 +382,10 @@ void Demo::present(const ImageView& view, bool must_deliver) {
     ::poll(&pfd, 1, 100);
     r = presenter_->present(view, kOutFd);
   }
+  // A frame written or queued, not empty, ended with a status request.
+  if ((r == PresentResult::Sent || r == PresentResult::Pending) && presenter_->last_stats().bytes_emitted > 0 &&
+      presenter_->options().status_requests)
+    flow_.sent(Clock::now());
   while (must_deliver && r == PresentResult::Pending && !quit_signalled() && !presenter_->flush(kOutFd, 100)) {
   }
   outcome_ = {r, presenter_->last_errno(), std::chrono::duration<double, std::milli>(Clock::now() - t0).count()};
@@ -418,8 +429,24 @@ void Demo::hold_last_frame() {
     pollfd pfd{kInFd, POLLIN, 0};
     if (::poll(&pfd, 1, 200) > 0 && (pfd.revents & (POLLHUP | POLLERR | POLLNVAL)) && !(pfd.revents & POLLIN)) break;
     if (!term_) break;
-    for (const InputEvent& e : term_->poll_input())
+    for (const InputEvent& e : term_->poll_input()) {
+      if (e.key == Key::StatusReport) flow_.answered(Clock::now());
       if (e.key == Key::Escape || (e.key == Key::Char && (e.ch == 'q' || e.ch == 'Q'))) quit_ = true;
+    }
+  }
+}
+
+// Answers that arrived after the terminal was given back would be typed into the shell (as "^[[0n"),
+// so the demo waits for those still on their way: at most a second, or while a signal asks it to
+// end, not at all.
+void Demo::wait_for_answers() {
+  if (!term_ || !flow_.answering()) return;
+  const auto give_up = Clock::now() + std::chrono::seconds(1);
+  while (flow_.unanswered() > 0 && Clock::now() < give_up && !quit_signalled()) {
+    pollfd pfd{kInFd, POLLIN, 0};
+    if (::poll(&pfd, 1, 20) > 0 && (pfd.revents & (POLLHUP | POLLERR | POLLNVAL)) && !(pfd.revents & POLLIN)) break;
+    for (const InputEvent& e : term_->poll_input())
+      if (e.key == Key::StatusReport) flow_.answered(Clock::now());
   }
 }
 
@@ -434,6 +461,10 @@ void Demo::print_statistics(double seconds) const {
                seconds > 0 ? double(t.frames) / seconds : 0.0, render_ms_total_ / n,
                present_ms_total_ / n, double(t.bytes_emitted) / sent, double(t.cells_changed) / sent,
                (long long)t.frames_dropped);
+  if (flow_.answering()) {
+    std::fprintf(stderr, "demo: terminal round trip %.2f ms at the least; %.2f s waiting for it to take frames\n",
+                 std::chrono::duration<double, std::milli>(flow_.min_round_trip()).count(), waited_ms_ / 1000.0);
+  }
 }
 
 int Demo::run() {
@@ -477,6 +508,7 @@ int Demo::run() {
   const int cores = std::max(1u, std::thread::hardware_concurrency());
   for (int t = 1; t < cores; t *= 2) thread_counts_.push_back(t);
   thread_counts_.push_back(cores);
+  po.status_requests = tty_;  // a pipe does not answer
   presenter_ = std::make_unique<ConsolePresenter>(po);
 
   if (tty_) {
@@ -507,13 +539,23 @@ int Demo::run() {
         if (invalidate_) presenter_->invalidate();
         resize_ = invalidate_ = false;
       }
+      // While the terminal has not yet read the frames on their way, render nothing: waiting for
+      // its answers (which wake the poll) keeps what is queued, and so the delay before a key shows,
+      // to a frame or two. The last frame of --frames N goes regardless.
+      const bool last_one = o_.frames > 0 && frames_ + 1 == o_.frames;
+      if (!last_one && !flow_.may_send(Clock::now(), period)) {
+        const auto w0 = Clock::now();
+        pollfd pfd{kInFd, POLLIN, 0};
+        ::poll(&pfd, 1, 5);
+        waited_ms_ += std::chrono::duration<double, std::milli>(Clock::now() - w0).count();
+        continue;
+      }
       // The slot was presented two frames ago; that frame was finished before the last start.
       render_frame(slots_[cur]);
       test_failure_hook(frames_);
       if (!finish_present()) break;
-      const bool last = o_.frames > 0 && frames_ + 1 == o_.frames;
       draw_hud();
-      start_present(slots_[cur], last);
+      start_present(slots_[cur], last_one);
       ++frames_;
       ++fps_window_frames_;
       if (!paused_) spin_deg_ = (spin_deg_ + 1) % 360;
@@ -545,6 +587,7 @@ int Demo::run() {
     error = e.what();
   }
   stop_presenting();  // (on either path: waits for the frame in flight before the terminal is restored)
+  wait_for_answers();
   const bool signalled = quit_signalled();
   if (term_) term_->restore();
   if (!error.empty() || !output_error_.empty()) {

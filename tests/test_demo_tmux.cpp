@@ -263,6 +263,8 @@ TEST_F(DemoTmux, RestoresTheTerminalOnExitAndSignals) {
   ASSERT_TRUE(has("after_a")) << read_text(d + "/err_a");
   EXPECT_EQ(trim(read_text(d + "/rc_a")), "0") << read_text(d + "/err_a");
   EXPECT_EQ(read_text(d + "/before"), read_text(d + "/after_a"));
+  // tmux answered the status request that ends each frame, and the demo read the answers as such.
+  EXPECT_NE(read_text(d + "/err_a").find("\ndemo: terminal round trip "), std::string::npos) << read_text(d + "/err_a");
 
   for (const auto& [tag, sig] : {std::pair<std::string, int>{"b", SIGTERM}, {"c", SIGINT}}) {
     SCOPED_TRACE(sig == SIGTERM ? "SIGTERM" : "SIGINT");

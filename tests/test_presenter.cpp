@@ -230,6 +230,33 @@ TEST(Presenter, UnchangedFrameEmitsNothing) {
   EXPECT_EQ(bytes.substr(0, 8), kMarks.substr(0, 8));
 }
 
+// With status_requests every frame sent ends with ESC[5n (the terminal's answer tells the demo the
+// frame has been read, present/terminal_flow.h); a frame with nothing to send sends no request.
+TEST(Presenter, StatusRequestEndsEveryFrameSent) {
+  ConsolePresenter::Options opt;
+  opt.status_requests = true;
+  ConsolePresenter p(opt);
+  Image img(20, 10);
+  draw_pattern(img, 1);
+  TerminalModel model(20, 5);
+  std::string bytes(p.encode(img.view()));
+  ASSERT_GE(bytes.size(), 12u);
+  EXPECT_EQ(bytes.substr(bytes.size() - 12), "\x1b[?2026l\x1b[5n");
+  EXPECT_EQ(bytes.find("\x1b[5n"), bytes.size() - 4);  // once
+  ASSERT_TRUE(feed_frame(model, bytes.substr(0, bytes.size() - 4)));
+  ASSERT_TRUE(grid_matches(model, img, opt));
+  EXPECT_EQ(p.encode(img.view()), "");
+  img.at(3, 4) ^= 0x00ffffffu;
+  bytes = p.encode(img.view());
+  EXPECT_EQ(bytes.substr(bytes.size() - 4), "\x1b[5n");
+  p.set_naive(true);
+  bytes = p.encode(img.view());
+  EXPECT_EQ(bytes.substr(bytes.size() - 4), "\x1b[5n");
+  // Off (the default), no request.
+  ConsolePresenter plain;
+  EXPECT_EQ(std::string(plain.encode(img.view())).find("\x1b[5n"), std::string::npos);
+}
+
 TEST(Presenter, OddHeightUsesClearColour) {
   ConsolePresenter::Options opt;
   opt.clear_color = pack_rgba(10, 20, 30);
@@ -654,6 +681,23 @@ TEST(Terminal, LoneEscapeAndSplitSequences) {
   ev = decode_all(d, "\x1b[15~\x1b[?2026;2$yw");
   ASSERT_EQ(ev.size(), 1u);
   EXPECT_EQ(ev[0].ch, 'w');
+}
+
+// ESC[0n, the answer to a status request, is an event of its own, never a key; other status
+// answers (a cursor report, ESC[3n) are skipped.
+TEST(Terminal, DecodesStatusReports) {
+  InputDecoder d;
+  auto ev = decode_all(d, "\x1b[0nq\x1b[3n\x1b[12;40R\x1b[0n");
+  ASSERT_EQ(ev.size(), 3u);
+  EXPECT_EQ(ev[0].key, Key::StatusReport);
+  EXPECT_EQ(ev[1].key, Key::Char);
+  EXPECT_EQ(ev[1].ch, 'q');
+  EXPECT_EQ(ev[2].key, Key::StatusReport);
+  // Cut by a read boundary.
+  EXPECT_TRUE(decode_all(d, "\x1b[0").empty());
+  ev = decode_all(d, "n");
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0].key, Key::StatusReport);
 }
 
 TEST(Terminal, DecodesSgrMouse) {

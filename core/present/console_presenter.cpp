@@ -73,6 +73,9 @@ char* put_literal(char* p, const char (&s)[N]) {
 constexpr char kSyncBegin[] = "\x1b[?2026h";
 constexpr char kSyncEnd[] = "\x1b[?2026l";
 constexpr char kClear[] = "\x1b[0m\x1b[2J";
+// Device status report request: the terminal answers ESC[0n once it has read everything before it
+// (Options::status_requests).
+constexpr char kStatusRequest[] = "\x1b[5n";
 constexpr uint32_t kHalfBlock = 0x2580;
 
 // A gap longer than this is never cheaper to rewrite than to skip: rewriting costs at least one
@@ -82,7 +85,8 @@ constexpr int kMaxRewriteGap = 5;
 // SGR of two 3-digit RGB triples (36), a 3-byte glyph. Rewritten gap cells never cost more than
 // the move they replace, so they fit in the same budget.
 constexpr std::size_t kMaxCellBytes = 12 + 36 + 3;
-constexpr std::size_t kFrameOverhead = 64;
+constexpr std::size_t kFrameOverhead = 64;  // the marks, a clear and a status request: 8 + 10 + 8 + 4
+static_assert(sizeof(kSyncBegin) + sizeof(kClear) + sizeof(kSyncEnd) + sizeof(kStatusRequest) <= kFrameOverhead);
 
 int64_t now_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -339,6 +343,7 @@ void ConsolePresenter::encode_diff() {
     }
   }
   p = put_literal(p, kSyncEnd);
+  if (options_.status_requests) p = put_literal(p, kStatusRequest);
   // A frame with nothing to change sends nothing, not even the synchronized-update marks (16
   // bytes a frame, 960 a second at 60 fps, for a paused model over ssh).
   buf_len_ = changed == 0 && !full_redraw_ ? 0 : std::size_t(p - begin);
@@ -365,6 +370,7 @@ void ConsolePresenter::encode_naive() {
     }
   }
   p = put_literal(p, kSyncEnd);
+  if (options_.status_requests) p = put_literal(p, kStatusRequest);
   buf_len_ = std::size_t(p - begin);
   next_pen_ = rows_ && cols_ ? pen : pen_;
   next_cursor_valid_ = rows_ && cols_ ? true : cursor_valid_;

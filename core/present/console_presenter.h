@@ -65,6 +65,10 @@ class ConsolePresenter {
     // How long present() waits for the tail of an earlier frame to drain before giving up on
     // the new frame.
     int flush_timeout_ms = 100;
+    // End every frame sent with a device status request (ESC[5n), which the terminal answers with
+    // ESC[0n once it has read the frame: how the demo knows how many frames are still on their way
+    // (TerminalFlow), beyond what write() can tell (over ssh, the buffers past the pty).
+    bool status_requests = false;
   };
 
   ConsolePresenter() : ConsolePresenter(Options{}) {}

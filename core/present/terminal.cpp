@@ -131,6 +131,9 @@ std::size_t InputDecoder::decode_one(const char* d, std::size_t n, bool end_of_r
       }
       break;
     }
+    case 'n':  // ESC[0n, the answer to a device status request (ConsolePresenter::Options::status_requests)
+      if (i == 3 && d[2] == '0') emit({Key::StatusReport});
+      break;
     default: break;  // other keys (Home, F-keys...) and replies are skipped
   }
   return i + 1;

@@ -45,6 +45,7 @@ enum class Key : uint8_t {
   WheelUp,
   WheelDown,
   Drag,       // mouse moved with a button held: dx, dy in cells since the last report
+  StatusReport,  // ESC[0n: the terminal has read everything up to a status request (not a key)
 };
 
 struct InputEvent {
@@ -55,7 +56,8 @@ struct InputEvent {
 };
 
 // Turns terminal input bytes into events: CSI and SS3 arrows (with or without modifiers), SGR
-// (1006) mouse reports, printable and control bytes. Other escape sequences are skipped whole.
+// (1006) mouse reports, status reports (ESC[0n), printable and control bytes. Other escape
+// sequences are skipped whole.
 class InputDecoder {
  public:
   static constexpr int kMaxEvents = 128;

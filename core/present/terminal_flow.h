@@ -1,0 +1,46 @@
+#pragma once
+// How many frames may be on their way to the terminal at once. Over ssh the pty is always writable
+// (sshd reads ahead into its channel and socket buffers), so write() alone let a slow link queue
+// seconds of frames, and every key took that long to show: at 3 Mbit/s the demo's output went on
+// for 2.5 s after it ended. So each frame sent ends with a device status request
+// (ConsolePresenter::Options::status_requests), which the terminal answers, in order, once it has
+// read that frame; a frame goes only while fewer than
+//     2 + (the shortest round trip seen) / (the frame period)
+// are unanswered: enough to keep the link busy at the frame rate when it can carry it, and no
+// more than a frame or two queued when it cannot. Until the terminal first answers (one that never
+// does, or a pipe), nothing is held back. If answers stop (none for kStall with frames waiting),
+// the unanswered frames are written off so that the picture keeps moving.
+#include <chrono>
+#include <cstdint>
+#include <mutex>
+
+namespace tr {
+
+class TerminalFlow {
+ public:
+  using Clock = std::chrono::steady_clock;
+  static constexpr auto kStall = std::chrono::seconds(1);
+  static constexpr int kCapacity = 64;  // requests remembered; beyond, the oldest are forgotten
+
+  // A frame ending with a status request was handed to the terminal (from any thread).
+  void sent(Clock::time_point t);
+  // The terminal answered the oldest request still unanswered (ignored when none is).
+  void answered(Clock::time_point t);
+  // Whether another frame may be sent at `now`, frames being meant every `period` (zero: as fast as
+  // they come, counted as 1 ms).
+  bool may_send(Clock::time_point now, Clock::duration period);
+
+  int unanswered() const;
+  bool answering() const;                  // the terminal has answered at least once
+  Clock::duration min_round_trip() const;  // zero until then
+
+ private:
+  mutable std::mutex mutex_;
+  Clock::time_point sent_at_[kCapacity];
+  int first_ = 0, count_ = 0;  // the unanswered requests, oldest first, in a ring
+  bool answering_ = false;
+  Clock::duration min_round_trip_{};
+  Clock::time_point last_answer_{};
+};
+
+}  // namespace tr

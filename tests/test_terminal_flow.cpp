@@ -1,0 +1,94 @@
+// TerminalFlow: how many frames may be on their way to the terminal, from the answers to the
+// status requests that end them, on made-up clocks.
+#include <gtest/gtest.h>
+
+#include <chrono>
+
+#include "present/terminal_flow.h"
+
+namespace tr {
+namespace {
+
+using namespace std::chrono_literals;
+using Clock = TerminalFlow::Clock;
+
+TEST(TerminalFlow, HoldsNothingBackUntilTheTerminalAnswers) {
+  TerminalFlow f;
+  const Clock::time_point t0{};
+  for (int i = 0; i < 200; ++i) {  // more than it remembers: the oldest are forgotten
+    EXPECT_TRUE(f.may_send(t0 + i * 1ms, 16ms));
+    f.sent(t0 + i * 1ms);
+  }
+  EXPECT_FALSE(f.answering());
+  EXPECT_EQ(f.unanswered(), TerminalFlow::kCapacity);
+  EXPECT_EQ(f.min_round_trip(), Clock::duration::zero());
+}
+
+// A fast terminal (answers within a frame) is never waited for; a slow link's frames are held to
+// two on their way; a long round trip on a fast link allows as many as fill it at the frame rate.
+TEST(TerminalFlow, AllowsTwoFramesPlusTheRoundTripsWorth) {
+  const Clock::time_point t0{};
+  {
+    TerminalFlow f;
+    Clock::time_point t = t0;
+    for (int i = 0; i < 50; ++i, t += 16ms) {
+      ASSERT_TRUE(f.may_send(t, 16ms)) << i;
+      f.sent(t);
+      f.answered(t + 1ms);
+    }
+    EXPECT_TRUE(f.answering());
+    EXPECT_EQ(f.min_round_trip(), 1ms);
+    EXPECT_EQ(f.unanswered(), 0);
+  }
+  {
+    TerminalFlow f;  // round trip 5 ms (under a 16 ms frame): at most 2 + 0 frames unanswered
+    f.sent(t0);
+    f.answered(t0 + 5ms);
+    f.sent(t0 + 16ms);
+    EXPECT_TRUE(f.may_send(t0 + 32ms, 16ms));
+    f.sent(t0 + 32ms);
+    EXPECT_FALSE(f.may_send(t0 + 48ms, 16ms));
+    EXPECT_FALSE(f.may_send(t0 + 500ms, 16ms));
+    f.answered(t0 + 510ms);  // the link drained one: one more may go
+    EXPECT_EQ(f.unanswered(), 1);
+    EXPECT_TRUE(f.may_send(t0 + 511ms, 16ms));
+    EXPECT_EQ(f.min_round_trip(), 5ms);  // the queued frame's long wait does not raise it
+  }
+  {
+    TerminalFlow f;  // round trip 100 ms at 60 fps: 2 + 6 frames may be on their way
+    f.sent(t0);
+    f.answered(t0 + 100ms);
+    int sent = 0;
+    for (Clock::time_point t = t0 + 100ms; f.may_send(t, 16ms) && sent < 20; t += 16ms, ++sent) f.sent(t);
+    EXPECT_EQ(sent, 8);
+    // Uncapped (period 0) counts frames as 1 ms apart: 2 + 20 for a 20 ms round trip.
+    TerminalFlow g;
+    g.sent(t0);
+    g.answered(t0 + 20ms);
+    sent = 0;
+    while (g.may_send(t0 + 20ms, Clock::duration::zero()) && sent < 100) g.sent(t0 + 20ms), ++sent;
+    EXPECT_EQ(sent, 22);
+  }
+}
+
+// A terminal that stops answering holds frames back for kStall at the most, then they are written
+// off and frames go again; a late answer to a written-off request is ignored.
+TEST(TerminalFlow, WritesOffUnansweredFramesAfterAStall) {
+  const Clock::time_point t0{};
+  TerminalFlow f;
+  f.sent(t0);
+  f.answered(t0 + 1ms);
+  f.sent(t0 + 10ms);
+  f.sent(t0 + 20ms);
+  EXPECT_FALSE(f.may_send(t0 + 30ms, 16ms));
+  // (kStall from the oldest unanswered frame's sending, which is later than the last answer)
+  EXPECT_FALSE(f.may_send(t0 + 10ms + TerminalFlow::kStall - 1ms, 16ms));
+  EXPECT_TRUE(f.may_send(t0 + 10ms + TerminalFlow::kStall, 16ms));
+  EXPECT_EQ(f.unanswered(), 0);
+  f.answered(t0 + 2s);
+  EXPECT_EQ(f.unanswered(), 0);
+  EXPECT_EQ(f.min_round_trip(), 1ms);
+}
+
+}  // namespace
+}  // namespace tr
