@@ -178,6 +178,10 @@ class Demo {
   bool quit_signalled() const { return term_ && term_->quit_requested(); }
   void hold_last_frame();
   void wait_for_answers();  // before the terminal is given back: the answers still on their way
+  void answer_read() {
+    flow_.answered(Clock::now());
+    Terminal::note_status_answer_read();
+  }
   void print_statistics(double seconds) const;
 
   DemoOptions& o_;
@@ -251,7 +255,7 @@ void Demo::handle_event(const InputEvent& e) {
       pitch_ += kDragStepDeg * e.dy;
       break;
     case Key::Escape: quit_ = true; break;
-    case Key::StatusReport: flow_.answered(Clock::now()); break;
+    case Key::StatusReport: answer_read(); break;
     case Key::Ctrl:
       if (e.ch == 'l') invalidate_ = true;
       break;
@@ -288,7 +292,10 @@ void Demo::handle_event(const InputEvent& e) {
 void Demo::handle_input() {
   if (!term_) return;
   for (const InputEvent& e : term_->poll_input()) handle_event(e);
-  if (term_->needs_repaint()) invalidate_ = true;
+  if (term_->needs_repaint()) {  // (after SIGCONT: the stop read the answers on their way)
+    invalidate_ = true;
+    flow_.forget_unanswered();
+  }
   if (term_->resized() && !fixed_size_) resize_ = true;
 }
 
@@ -384,8 +391,10 @@ void Demo::present(const ImageView& view, bool must_deliver) {
   }
   // A frame written or queued, not empty, ended with a status request.
   if ((r == PresentResult::Sent || r == PresentResult::Pending) && presenter_->last_stats().bytes_emitted > 0 &&
-      presenter_->options().status_requests)
+      presenter_->options().status_requests) {
     flow_.sent(Clock::now());
+    Terminal::note_status_request_sent();
+  }
   while (must_deliver && r == PresentResult::Pending && !quit_signalled() && !presenter_->flush(kOutFd, 100)) {
   }
   outcome_ = {r, presenter_->last_errno(), std::chrono::duration<double, std::milli>(Clock::now() - t0).count()};
@@ -430,23 +439,23 @@ void Demo::hold_last_frame() {
     if (::poll(&pfd, 1, 200) > 0 && (pfd.revents & (POLLHUP | POLLERR | POLLNVAL)) && !(pfd.revents & POLLIN)) break;
     if (!term_) break;
     for (const InputEvent& e : term_->poll_input()) {
-      if (e.key == Key::StatusReport) flow_.answered(Clock::now());
+      if (e.key == Key::StatusReport) answer_read();
       if (e.key == Key::Escape || (e.key == Key::Char && (e.ch == 'q' || e.ch == 'Q'))) quit_ = true;
     }
   }
 }
 
 // Answers that arrived after the terminal was given back would be typed into the shell (as "^[[0n"),
-// so the demo waits for those still on their way: at most a second, or while a signal asks it to
-// end, not at all.
+// so the demo waits for those still on their way, a second at most (also after SIGINT or SIGTERM:
+// Ctrl-C is a usual way to quit; after SIGHUP the terminal is gone and the poll says so).
 void Demo::wait_for_answers() {
   if (!term_ || !flow_.answering()) return;
   const auto give_up = Clock::now() + std::chrono::seconds(1);
-  while (flow_.unanswered() > 0 && Clock::now() < give_up && !quit_signalled()) {
+  while (flow_.unanswered() > 0 && Clock::now() < give_up) {
     pollfd pfd{kInFd, POLLIN, 0};
     if (::poll(&pfd, 1, 20) > 0 && (pfd.revents & (POLLHUP | POLLERR | POLLNVAL)) && !(pfd.revents & POLLIN)) break;
     for (const InputEvent& e : term_->poll_input())
-      if (e.key == Key::StatusReport) flow_.answered(Clock::now());
+      if (e.key == Key::StatusReport) answer_read();
   }
 }
 

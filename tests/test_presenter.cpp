@@ -11,10 +11,12 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "present/console_presenter.h"
@@ -889,6 +891,39 @@ TEST(Terminal, SuspendRestoresAndContinueReenters) {
   const std::size_t enter = out.find("\x1b[?1049h");
   ASSERT_NE(enter, std::string::npos);
   EXPECT_NE(out.find("\x1b[?1049l", enter), std::string::npos);  // and restored again at exit
+}
+
+// Ctrl-Z with frames' status requests unanswered reads their answers before it gives the terminal
+// back: answers that came later went into the shell's input (over a slow ssh, "nn" before the next
+// command). Here the answers come 150 ms after the stop was asked for; they must be gone from the
+// pty's input when the process has stopped.
+TEST(Terminal, SuspendReadsTheAnswersStillOnTheirWay) {
+  Pty pty;
+  ASSERT_GE(pty.slave, 0);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    {
+      Terminal term({.in_fd = pty.slave, .out_fd = pty.slave});
+      Terminal::note_status_request_sent();
+      Terminal::note_status_request_sent();
+      ::raise(SIGTSTP);
+    }
+    ::_exit(0);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(150));
+  ASSERT_EQ(::write(pty.master, "\x1b[0n", 4), 4);
+  ASSERT_EQ(::write(pty.master, "\x1b[0n", 4), 4);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, WUNTRACED), pid);
+  ASSERT_TRUE(WIFSTOPPED(status));
+  // The stopped process read both answers while the input was still raw and unechoed: given back
+  // (canonical, echoing), the terminal would have echoed them as "^[[0n", as it did to the shell.
+  const std::string out = pty.read_master();
+  EXPECT_NE(out.find("\x1b[?1049l"), std::string::npos);
+  EXPECT_EQ(out.find("[0n"), std::string::npos) << out;
+  ::kill(pid, SIGCONT);
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
 }
 
 }  // namespace

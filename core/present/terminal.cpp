@@ -199,6 +199,7 @@ struct SignalState {
   std::atomic<int> resized{0};
   std::atomic<int> repaint{0};
   std::atomic<int> quit{0};
+  std::atomic<int> unanswered{0};  // status requests sent and not answered (Terminal::note_*)
 };
 static_assert(std::atomic<int>::is_always_lock_free, "signal handlers need lock-free flags");
 SignalState g_state;
@@ -288,10 +289,51 @@ void on_death_signal(int sig) {
   errno = saved_errno;
 }
 
+// One fewer status request unanswered, never below none.
+void count_answer() {
+  int n = g_state.unanswered.load();
+  while (n > 0 && !g_state.unanswered.compare_exchange_weak(n, n - 1)) {
+  }
+}
+
+// Reads input, and drops it, until the status requests still unanswered have their answers (a
+// second at most): answers that came after the terminal is given back would be typed into the
+// shell. The input is raw and unechoed until then. poll, read and clock_gettime are
+// async-signal-safe.
+void drain_answers() {
+  static constexpr char kAnswer[] = "\x1b[0n";
+  const int64_t give_up = monotonic_ns() + 1000 * 1000000LL;
+  int matched = 0;  // bytes of kAnswer read so far
+  char buf[256];
+  while (g_state.unanswered.load() > 0) {
+    const int64_t left_ms = (give_up - monotonic_ns()) / 1000000;
+    if (left_ms <= 0) break;
+    pollfd pfd{g_state.in_fd, POLLIN, 0};
+    const int r = ::poll(&pfd, 1, int(left_ms));
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0 || !(pfd.revents & POLLIN)) break;
+    const ssize_t n = ::read(g_state.in_fd, buf, sizeof buf);
+    if (n <= 0) {
+      if (n < 0 && (errno == EINTR || errno == EAGAIN)) continue;
+      break;
+    }
+    for (ssize_t i = 0; i < n; ++i) {
+      matched = buf[i] == kAnswer[matched] ? matched + 1 : buf[i] == kAnswer[0] ? 1 : 0;
+      if (matched == 4) {
+        matched = 0;
+        count_answer();
+      }
+    }
+  }
+}
+
 void on_stop_signal(int) {
   const int saved_errno = errno;
   const int previous = take_gate(current_tid());  // held until the process runs again
-  if (g_state.active) restore_now();
+  if (g_state.active) {
+    drain_answers();
+    restore_now();
+  }
   ::raise(SIGSTOP);  // SIGSTOP cannot be ignored, even in an orphaned process group
   put_gate(previous);
   errno = saved_errno;
@@ -299,6 +341,7 @@ void on_stop_signal(int) {
 
 void on_continue(int) {
   const int saved_errno = errno;
+  g_state.unanswered = 0;  // what was not answered before the stop is not waited for again
   if (g_state.active) {
     const int previous = take_gate(current_tid());
     enter_now();
@@ -358,6 +401,9 @@ void copy_into(char* dst, std::size_t cap, std::size_t& len, const std::string& 
 }  // namespace
 
 bool Terminal::is_terminal(int fd) { return ::isatty(fd) == 1; }
+
+void Terminal::note_status_request_sent() { g_state.unanswered.fetch_add(1); }
+void Terminal::note_status_answer_read() { count_answer(); }
 
 std::optional<TerminalSize> Terminal::size_of(int fd) {
   winsize ws{};

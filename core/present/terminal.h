@@ -6,9 +6,10 @@
 // Leaving, on every path: the destructor or restore(), exit() (atexit), std::terminate (via
 // SIGABRT), SIGINT/SIGTERM/SIGHUP/SIGQUIT, and the crash signals SEGV/BUS/FPE/ILL/ABRT. The
 // signal handlers write a precomputed restore string and the saved termios (write() and
-// tcsetattr() are async-signal-safe) and then re-raise with the default action. SIGTSTP
-// restores and stops; SIGCONT re-enters and asks for a full repaint. SIGWINCH sets a flag.
-// SIGPIPE is ignored, so a vanished reader shows up as EPIPE from write().
+// tcsetattr() are async-signal-safe) and then re-raise with the default action. SIGTSTP reads
+// the answers to status requests still on their way (note_status_request_sent), restores and
+// stops; SIGCONT re-enters and asks for a full repaint. SIGWINCH sets a flag. SIGPIPE is ignored,
+// so a vanished reader shows up as EPIPE from write().
 //
 // One Terminal may be active per process (the signal handlers share one static state).
 #include <cstddef>
@@ -111,6 +112,13 @@ class Terminal {
   // Reads all pending input without blocking and decodes it. The span is valid until the next
   // call.
   std::span<const InputEvent> poll_input();
+
+  // The status requests that end the frames (ConsolePresenter::Options::status_requests), counted
+  // by whoever sends them and reads the answers: Ctrl-Z first reads the answers still on their way
+  // (a second at most) before it gives the terminal back, or they would be typed into the shell.
+  // Lock-free, from any thread; SIGCONT forgets what was not answered before the stop.
+  static void note_status_request_sent();
+  static void note_status_answer_read();
 
   // Flags set by signals; each call consumes the flag.
   bool resized();        // SIGWINCH: query size() and resize the frame

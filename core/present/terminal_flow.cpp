@@ -39,6 +39,11 @@ bool TerminalFlow::may_send(Clock::time_point now, Clock::duration period) {
   return true;
 }
 
+void TerminalFlow::forget_unanswered() {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  count_ = 0;
+}
+
 int TerminalFlow::unanswered() const {
   const std::lock_guard<std::mutex> lock(mutex_);
   return count_;

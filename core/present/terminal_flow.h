@@ -30,6 +30,9 @@ class TerminalFlow {
   // they come, counted as 1 ms).
   bool may_send(Clock::time_point now, Clock::duration period);
 
+  // After SIGCONT: the answers were read by the stop (Terminal::note_status_request_sent) or are lost.
+  void forget_unanswered();
+
   int unanswered() const;
   bool answering() const;                  // the terminal has answered at least once
   Clock::duration min_round_trip() const;  // zero until then
