@@ -385,7 +385,9 @@ void presenter(const uint8_t* data, std::size_t size) {
   ConsolePresenter::Options opt;
   opt.color = in.flag() ? ColorMode::Palette256 : ColorMode::TrueColor;
   opt.glyph = in.flag() ? Glyph::Space : Glyph::HalfBlock;
-  opt.clear_color = in.u32() & 0x00ffffffu;
+  const uint32_t clear = in.u32();
+  opt.clear_color = clear & 0x00ffffffu;
+  opt.status_requests = (clear >> 31) != 0;  // (a bit the colour does not use: the corpus reads as before)
   opt.naive = in.u8() < 32;
   ConsolePresenter p(opt);
   std::unique_ptr<TerminalModel> model = std::make_unique<TerminalModel>(kModelCols, kModelRows);
@@ -447,6 +449,11 @@ void presenter(const uint8_t* data, std::size_t size) {
     // (A frame with no cell to change sends nothing at all.)
     if (bytes.empty() ? p.last_stats().cells_changed != 0 : model->sync_begins() != 1 || model->sync_ends() != 1)
       fail("presenter frame " + std::to_string(frame_no) + ": not wrapped in one synchronized update");
+    // With status requests, one after the update's end; without, none.
+    const bool request_last = bytes.size() >= 4 && bytes.substr(bytes.size() - 4) == "\x1b[5n";
+    if (model->status_requests() != (opt.status_requests && !bytes.empty() ? 1 : 0) ||
+        (model->status_requests() == 1 && !request_last))
+      fail("presenter frame " + std::to_string(frame_no) + ": not one status request at its end");
     check_screen(*model, img, w, h, p.options(), texts, frame_no);
   }
 }

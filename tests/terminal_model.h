@@ -49,8 +49,9 @@ class TerminalModel {
   // Counters since the last reset_counters().
   int glyphs_printed() const { return printed_; }
   int sync_begins() const { return sync_begins_; }
+  int status_requests() const { return status_requests_; }  // DSR 5 (ESC[5n): answered, not shown
   int sync_ends() const { return sync_ends_; }
-  void reset_counters() { printed_ = sync_begins_ = sync_ends_ = 0; }
+  void reset_counters() { printed_ = sync_begins_ = sync_ends_ = status_requests_ = 0; }
 
   bool synchronized() const { return mode_2026_; }
   bool cursor_visible() const { return mode_25_; }
@@ -201,6 +202,10 @@ class TerminalModel {
         for (ModelCell& c : cells_) c = {' ', fg_, bg_};  // xterm erases with the current background
         return;
       case 'm': return sgr();
+      case 'n':
+        if (params_.size() != 1 || param(0, 0) != 5) return fail("only DSR 5 is supported");
+        ++status_requests_;
+        return;
       default: return fail(std::string("unsupported CSI final ") + final);
     }
   }
@@ -271,7 +276,7 @@ class TerminalModel {
   bool ok_ = true;
   std::string error_;
   std::size_t offset_ = 0;
-  int printed_ = 0, sync_begins_ = 0, sync_ends_ = 0;
+  int printed_ = 0, sync_begins_ = 0, sync_ends_ = 0, status_requests_ = 0;
   bool mode_2026_ = false, mode_25_ = true, mode_1049_ = false;
 };
 

@@ -137,8 +137,12 @@ testing::AssertionResult feed_frame(TerminalModel& model, std::string_view bytes
 
 TEST(TerminalModel, FailsOnUnknownSequences) {
   TerminalModel a(10, 4);
-  a.feed("\x1b[5n");
+  a.feed("\x1b[6n");  // (a cursor position request: the presenter never sends one; ESC[5n it may)
   EXPECT_FALSE(a.ok());
+  TerminalModel a5(10, 4);
+  a5.feed("\x1b[5n");
+  EXPECT_TRUE(a5.ok()) << a5.error();
+  EXPECT_EQ(a5.status_requests(), 1);
   TerminalModel b(10, 4);
   b.feed("\x1b[4;1H\n");  // LF on the bottom row scrolls
   EXPECT_FALSE(b.ok());
@@ -245,7 +249,8 @@ TEST(Presenter, StatusRequestEndsEveryFrameSent) {
   ASSERT_GE(bytes.size(), 12u);
   EXPECT_EQ(bytes.substr(bytes.size() - 12), "\x1b[?2026l\x1b[5n");
   EXPECT_EQ(bytes.find("\x1b[5n"), bytes.size() - 4);  // once
-  ASSERT_TRUE(feed_frame(model, bytes.substr(0, bytes.size() - 4)));
+  ASSERT_TRUE(feed_frame(model, bytes));
+  EXPECT_EQ(model.status_requests(), 1);
   ASSERT_TRUE(grid_matches(model, img, opt));
   EXPECT_EQ(p.encode(img.view()), "");
   img.at(3, 4) ^= 0x00ffffffu;
