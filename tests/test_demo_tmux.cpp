@@ -244,7 +244,7 @@ TEST_F(DemoTmux, RestoresTheTerminalOnExitAndSignals) {
     // Each file the test waits for appears whole (written, then renamed).
     script << "cd " << d << "\n"
            << "stty -g > before\n"
-           << demo() << " --frames 5 --fps 0" << args << " 2>err_a\n"
+           << demo() << " --frames 20 --fps 60" << args << " 2>err_a\n"
            << "echo $? > rc_a; stty -g > after_a.tmp; mv after_a.tmp after_a\n"
            << "sh -c 'echo $$ > pid_b.tmp; mv pid_b.tmp pid_b; exec " << demo() << " --fps 30" << args << " 2>err_b'\n"
            << "echo $? > rc_b; stty -g > after_b.tmp; mv after_b.tmp after_b\n"
