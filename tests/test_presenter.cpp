@@ -910,6 +910,8 @@ TEST(Terminal, SuspendReadsTheAnswersStillOnTheirWay) {
     {
       Terminal term({.in_fd = pty.slave, .out_fd = pty.slave});
       Terminal::note_status_request_sent();
+      Terminal::note_status_answer_read();  // a terminal that answers (waited for a second, not 200 ms)
+      Terminal::note_status_request_sent();
       Terminal::note_status_request_sent();
       ::raise(SIGTSTP);
     }

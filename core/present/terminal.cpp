@@ -200,6 +200,7 @@ struct SignalState {
   std::atomic<int> repaint{0};
   std::atomic<int> quit{0};
   std::atomic<int> unanswered{0};  // status requests sent and not answered (Terminal::note_*)
+  std::atomic<int> answering{0};   // an answer has been read: the terminal answers them
 };
 static_assert(std::atomic<int>::is_always_lock_free, "signal handlers need lock-free flags");
 SignalState g_state;
@@ -297,12 +298,12 @@ void count_answer() {
 }
 
 // Reads input, and drops it, until the status requests still unanswered have their answers (a
-// second at most): answers that came after the terminal is given back would be typed into the
-// shell. The input is raw and unechoed until then. poll, read and clock_gettime are
-// async-signal-safe.
+// second at most; 200 ms for a terminal that has not answered any yet, which may never): answers
+// that came after the terminal is given back would be typed into the shell. The input is raw and
+// unechoed until then. poll, read and clock_gettime are async-signal-safe.
 void drain_answers() {
   static constexpr char kAnswer[] = "\x1b[0n";
-  const int64_t give_up = monotonic_ns() + 1000 * 1000000LL;
+  const int64_t give_up = monotonic_ns() + (g_state.answering ? 1000 : 200) * 1000000LL;
   int matched = 0;  // bytes of kAnswer read so far
   char buf[256];
   while (g_state.unanswered.load() > 0) {
@@ -403,7 +404,10 @@ void copy_into(char* dst, std::size_t cap, std::size_t& len, const std::string& 
 bool Terminal::is_terminal(int fd) { return ::isatty(fd) == 1; }
 
 void Terminal::note_status_request_sent() { g_state.unanswered.fetch_add(1); }
-void Terminal::note_status_answer_read() { count_answer(); }
+void Terminal::note_status_answer_read() {
+  g_state.answering = 1;
+  count_answer();
+}
 
 std::optional<TerminalSize> Terminal::size_of(int fd) {
   winsize ws{};
