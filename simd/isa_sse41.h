@@ -76,6 +76,23 @@ static inline void store_f(float* p, vf a) { _mm_store_ps(p, a); }
 static inline vi load_i(const uint32_t* p) { return _mm_load_si128(reinterpret_cast<const __m128i*>(p)); }
 static inline void store_i(uint32_t* p, vi a) { _mm_store_si128(reinterpret_cast<__m128i*>(p), a); }
 
+// Doubles, for the rows' spans by exact division (kernel.inl, row_spans): kDLanes rows at a time.
+inline constexpr int kDLanes = 2;
+using vd = __m128d;
+static inline vd vd_set1(double a) { return _mm_set1_pd(a); }
+static inline vd vd_lanes() { return _mm_setr_pd(0.0, 1.0); }
+static inline vd vd_add(vd a, vd b) { return _mm_add_pd(a, b); }
+static inline vd vd_mul(vd a, vd b) { return _mm_mul_pd(a, b); }
+static inline vd vd_sub(vd a, vd b) { return _mm_sub_pd(a, b); }
+static inline vd vd_div(vd a, vd b) { return _mm_div_pd(a, b); }
+static inline vd vd_ceil(vd a) { return _mm_round_pd(a, _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC); }
+static inline vd vd_min(vd a, vd b) { return _mm_min_pd(a, b); }
+static inline vd vd_max(vd a, vd b) { return _mm_max_pd(a, b); }
+// a < b ? x : y, lane by lane.
+static inline vd vd_select_lt(vd a, vd b, vd x, vd y) { return _mm_blendv_pd(y, x, _mm_cmplt_pd(a, b)); }
+// The lanes (whole numbers within int32) stored as kDLanes int32.
+static inline void store_vd_i32(int32_t* p, vd a) { _mm_storel_epi64(reinterpret_cast<__m128i*>(p), _mm_cvtpd_epi32(a)); }
+
 // Non-temporal stores: for tiles that only get cleared, no read-for-ownership of the lines.
 static inline void stream_i(uint32_t* p, vi a) { _mm_stream_si128(reinterpret_cast<__m128i*>(p), a); }
 static inline void stream_f(float* p, vf a) { _mm_stream_ps(p, a); }

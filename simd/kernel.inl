@@ -502,6 +502,68 @@ __attribute__((noinline, aligned(64))) void walk_covered_tile(const ScreenTriang
   counters.pixels_shaded += static_cast<uint64_t>(vi_sum(shaded));
 }
 
+// The spans of rows [y_begin, y_end) of t, clipped to [x_lo, x_hi), kDLanes rows at a time: the
+// same integers as the scanline walk (edge_walk.h), whose two DDAs are serial from row to row and
+// took 37 instructions a row, 30% of Fillrate/avx2/px:500's raster (callgrind, session 22).
+//
+// Why doubles give them exactly: a span end is ceil(N / D), N = (xa - 128) * dy + (256 * row + 128
+// - ya) * dx and D = 256 * dy for the edge (xa, ya) -> (xb, yb) (edge_walk.h), with |N| < 2^50 and
+// 0 < D < 2^31 (fixed_point.h), so N and D are exact doubles, and so is N0 + i * 256 * dx for the
+// rows of a tile. On a row it bounds, the edge's intercept N / D lies between its end points, below
+// 2^15 pixels in magnitude, which is what ceil_quotient needs. (Lanes of rows outside an edge's part
+// of the triangle are computed and never used.)
+// Each end is clamped to [x_lo, x_hi]: that keeps every span's emptiness (x_begin >= x_end) and
+// every non-empty span's clipped ends, and the conversion to int32 in range.
+constexpr int kMaxSpanRows = 128;  // the largest tile's rows
+struct RowSpans {
+  int32_t begin[kMaxSpanRows + kDLanes], end[kMaxSpanRows + kDLanes];
+};
+
+// N at `row`, its step from row to row, and D, of the edge a -> b (as doubles, all exact). A
+// horizontal edge bounds no row (scanline_walk_start), and its D is made 1 only to keep the unused
+// lanes' division finite.
+struct EdgeTerms {
+  double n, step, d;
+};
+static inline EdgeTerms edge_terms(int64_t xa, int64_t ya, int64_t xb, int64_t yb, int row) {
+  const int64_t dy = yb - ya, dx = xb - xa;
+  return {static_cast<double>((xa - kSubpixelHalf) * dy + (pixel_centre_fixed(row) - ya) * dx),
+          static_cast<double>(dx * kSubpixelOne), dy != 0 ? static_cast<double>(dy * kSubpixelOne) : 1.0};
+}
+
+// ceil(n / d) for whole n and d within the bounds above: the rounded quotient is within 2^15 *
+// 2^-53 = 2^-38 of n / d; a quotient that is not a whole number is at least 1 / d > 2^-31 from the
+// whole numbers either side of it, and a whole one is rounded to itself, so the rounded quotient
+// has the exact ceiling.
+static inline vd ceil_quotient(vd n, vd d) { return vd_ceil(vd_div(n, d)); }
+
+static inline __attribute__((always_inline)) void row_spans(const ScreenTriangle& t, const TileBox& box,
+                                                            RowSpans& spans) {
+  // The vertex order and sides of scanline_walk_start: v0 is the top; mid and bot by (y, x).
+  const bool swap = (t.y[2] < t.y[1]) || (t.y[2] == t.y[1] && t.x[2] < t.x[1]);
+  const int mid = swap ? 2 : 1, bot = swap ? 1 : 2;
+  const int64_t xt = t.x[0], yt = t.y[0], xm = t.x[mid], ym = t.y[mid], xb = t.x[bot], yb = t.y[bot];
+  const bool mid_left = (xb - xt) * (ym - yt) - (xm - xt) * (yb - yt) > 0;
+  const EdgeTerms lng = edge_terms(xt, yt, xb, yb, box.y_begin);
+  const EdgeTerms upper = edge_terms(xt, yt, xm, ym, box.y_begin);
+  const EdgeTerms lower = edge_terms(xm, ym, xb, yb, box.y_begin);
+  // Rows before mid_row take the upper short edge, the rest the lower one.
+  const vd mid_i = vd_set1(static_cast<double>(first_centre_at_or_after(ym) - box.y_begin));
+  const vd lo = vd_set1(box.x_lo), hi = vd_set1(box.x_hi);
+  int32_t* const long_out = mid_left ? spans.end : spans.begin;
+  int32_t* const short_out = mid_left ? spans.begin : spans.end;
+  const int rows = box.y_end - box.y_begin;
+  vd i = vd_lanes();
+  for (int r = 0; r < rows; r += kDLanes, i = vd_add(i, vd_set1(kDLanes))) {
+    const vd xl = ceil_quotient(vd_add(vd_mul(i, vd_set1(lng.step)), vd_set1(lng.n)), vd_set1(lng.d));
+    const vd ns = vd_select_lt(i, mid_i, vd_add(vd_mul(i, vd_set1(upper.step)), vd_set1(upper.n)),
+                               vd_add(vd_mul(i, vd_set1(lower.step)), vd_set1(lower.n)));
+    const vd xs = ceil_quotient(ns, vd_select_lt(i, mid_i, vd_set1(upper.d), vd_set1(lower.d)));
+    store_vd_i32(long_out + r, vd_min(vd_max(xl, lo), hi));
+    store_vd_i32(short_out + r, vd_min(vd_max(xs, lo), hi));
+  }
+}
+
 template <class Out>
 void walk_spans(const ScreenTriangle& t, const RasterTarget& rt, const TileRect& rect, bool full_tile,
                 RasterCounters& counters, Out& sink) {
@@ -525,7 +587,8 @@ void walk_spans(const ScreenTriangle& t, const RasterTarget& rt, const TileRect&
   // The passing fragments counted per lane (at most the tile's pixels each) and summed at the end:
   // one vector operation a lane group instead of a mask move, a count and an add.
   vi shaded = vi_set1(0);
-  ScanlineWalk walk = full_tile ? ScanlineWalk{} : scanline_walk_start(t, y_begin);
+  RowSpans spans;
+  if (!full_tile) row_spans(t, box, spans);
   // The target, read once (the sink's stores would make the compiler read it again every row).
   float* const depth_rows = rt.depth;
   uint32_t* const overdraw_rows = rt.overdraw;
@@ -538,10 +601,8 @@ void walk_spans(const ScreenTriangle& t, const RasterTarget& rt, const TileRect&
   for (int y = y_begin; y < y_end; ++y, fy += 1.0f) {
     int xb = x_lo, xe = x_hi;
     if (!full_tile) {
-      scanline_walk_span(walk, xb, xe);
-      scanline_walk_next(walk, t);
-      xb = imax(xb, x_lo);
-      xe = imin(xe, x_hi);
+      xb = spans.begin[y - y_begin];
+      xe = spans.end[y - y_begin];
       if (xb >= xe) continue;
     }
     const vf zrow = vf_set1(t.depth.c + t.depth.dy * fy);

@@ -259,6 +259,26 @@ int check_walk(const TestTri& in, bool full_bbox, std::mt19937& rng) {
   return failures;
 }
 
+// The SIMD backends take a span end ceil(N / D) from a double division (simd/kernel.inl,
+// row_spans), exact while |N| < 2^50, 0 < D < 2^31 and |N / D| < 2^15: here with N and D at those
+// limits and N a whole multiple of D or one off it, where a rounding error would show first.
+TEST(SpanDivision, DoubleQuotientHasTheExactCeiling) {
+  std::mt19937_64 rng(5);
+  auto uniform = [&](int64_t lo, int64_t hi) { return std::uniform_int_distribution<int64_t>(lo, hi)(rng); };
+  auto exact_ceil = [](int64_t n, int64_t d) { return -floor_div(-n, d); };
+  int failures = 0;
+  for (int i = 0; i < 1000000 && failures < 3; ++i) {
+    const int64_t d = i % 4 == 0 ? (int64_t{1} << 31) - uniform(1, 1000) : uniform(1, (int64_t{1} << 31) - 1);
+    const int64_t max_q = std::min<int64_t>((int64_t{1} << 15) - 1, ((int64_t{1} << 50) - 1) / d - 1);
+    const int64_t k = i % 3 == 0 ? (uniform(0, 1) ? max_q : -max_q) : uniform(-max_q, max_q);
+    const int64_t n = k * d + (i % 5 == 0 ? uniform(-d + 1, d - 1) : uniform(-1, 1));
+    const double q = std::ceil(static_cast<double>(n) / static_cast<double>(d));
+    if (static_cast<int64_t>(q) != exact_ceil(n, d) && ++failures <= 3)
+      ADD_FAILURE() << "ceil(" << n << " / " << d << "): " << q << ", exactly " << exact_ceil(n, d);
+  }
+  EXPECT_EQ(failures, 0);
+}
+
 TEST(ScanlineVsEdgeFunctions, HundredThousandRandomTriangles) {
   const uint32_t seed = 20240611u;
   SCOPED_TRACE("seed " + std::to_string(seed));
@@ -283,6 +303,27 @@ TEST(ScanlineVsEdgeFunctions, HundredThousandRandomTriangles) {
   EXPECT_GT(tested, 95000);
 }
 
+// The test backend's coverage of tris in a w x h frame with tiles of `tile` (its overdraw counts and
+// its count of covered pixels) against the edge-function definition; reports the first difference.
+bool matches_brute_force(int w, int h, const std::vector<TestTri>& tris, int tile, int batch) {
+  Framebuffer fb(w, h);
+  test::RasterOptions o;
+  o.tile_size = tile;
+  const auto run = test::raster_triangles(fb, tris, o);
+  const auto got = test::overdraw_map(fb);
+  const auto want = test::brute_force_counts(w, h, tris);
+  uint64_t sum = 0;
+  for (uint32_t v : want) sum += v;
+  EXPECT_EQ(run.counters.pixels_covered, sum) << "batch " << batch;
+  for (std::size_t p = 0; p < got.size(); ++p)
+    if (got[p] != want[p]) {
+      ADD_FAILURE() << "batch " << batch << " tile " << tile << ": pixel " << p % w << "," << p / w << " raster "
+                    << got[p] << " brute force " << want[p];
+      return false;
+    }
+  return true;
+}
+
 TEST_P(FullRasterPath, MatchesBruteForce) {
   const uint32_t seed = 7u;
   SCOPED_TRACE("seed " + std::to_string(seed));
@@ -297,24 +338,70 @@ TEST_P(FullRasterPath, MatchesBruteForce) {
       if (gen.uniform(0, 1)) t = t.reversed();
       tris.push_back(t);
     }
-    Framebuffer fb(W, H);
-    test::RasterOptions o;
-    o.tile_size = tiles[batch % 4];
-    const auto run = test::raster_triangles(fb, tris, o);
-    const auto got = test::overdraw_map(fb);
-    const auto want = test::brute_force_counts(W, H, tris);
-    uint64_t sum = 0;
-    for (uint32_t v : want) sum += v;
-    EXPECT_EQ(run.counters.pixels_covered, sum) << "batch " << batch;
-    if (got != want) {
-      ++batches_failed;
-      for (std::size_t p = 0; p < got.size(); ++p)
-        if (got[p] != want[p]) {
-          ADD_FAILURE() << "batch " << batch << " tile " << o.tile_size << ": pixel " << p % W << "," << p / W
-                        << " raster " << got[p] << " brute force " << want[p];
+    if (!matches_brute_force(W, H, tris, tiles[batch % 4], batch)) ++batches_failed;
+  }
+}
+
+// Triangles that reach out to the guard band (vertices up to 16,383 pixels outside the frame, where
+// the span ends' numerators are largest), slivers a sub-pixel high or wide over all of it, and
+// edges nearly horizontal or vertical: the SIMD backends take each row's span from a double
+// division (simd/kernel.inl, row_spans), exact only within those bounds.
+TEST_P(FullRasterPath, FarVerticesMatchBruteForce) {
+  const uint32_t seed = 11u;
+  SCOPED_TRACE("seed " + std::to_string(seed));
+  std::mt19937 rng(seed);
+  auto uniform = [&](int32_t lo, int32_t hi) { return std::uniform_int_distribution<int32_t>(lo, hi)(rng); };
+  constexpr int W = 192, H = 144;
+  const int32_t far = static_cast<int32_t>(kGuardBandPixels - 1) * kSubpixelOne;
+  const int32_t x_lo = -far, x_hi = W * kSubpixelOne + far, y_lo = -far, y_hi = H * kSubpixelOne + far;
+  auto inside = [&](int32_t& x, int32_t& y) {
+    x = uniform(0, W * kSubpixelOne);
+    y = uniform(0, H * kSubpixelOne);
+  };
+  const int tiles[] = {16, 32, 64, 128};
+  int batches_failed = 0;
+  for (int batch = 0; batch < 120 && batches_failed < 3; ++batch) {
+    std::vector<TestTri> tris;
+    for (int i = 0; i < 8; ++i) {
+      TestTri t;
+      for (int v = 0; v < 3; ++v) {
+        t.x[v] = uniform(x_lo, x_hi);
+        t.y[v] = uniform(y_lo, y_hi);
+      }
+      switch (uniform(0, 4)) {
+        case 0: inside(t.x[0], t.y[0]); break;  // one vertex in the frame, two far out
+        case 1:  // a sliver across the frame, its long edges 1 to 3 sub-pixels from horizontal
+          t.x[0] = x_lo + uniform(0, 255);
+          t.x[1] = x_hi - uniform(0, 255);
+          t.y[0] = uniform(0, H * kSubpixelOne);
+          t.y[1] = t.y[0] + uniform(-3, 3);
+          inside(t.x[2], t.y[2]);
           break;
+        case 2:  // the same, from vertical
+          t.y[0] = y_lo + uniform(0, 255);
+          t.y[1] = y_hi - uniform(0, 255);
+          t.x[0] = uniform(0, W * kSubpixelOne);
+          t.x[1] = t.x[0] + uniform(-3, 3);
+          inside(t.x[2], t.y[2]);
+          break;
+        case 3:  // a thin wedge from far out, its tip in the frame
+          inside(t.x[0], t.y[0]);
+          t.x[2] = t.x[1] + uniform(-512, 512);
+          t.y[2] = t.y[1] + uniform(-512, 512);
+          break;
+        default: break;  // all three far out: most miss the frame, some cover all of it
+      }
+      // Half of them with every vertex on a pixel centre, so that the edges pass through centres
+      // (a span end that is a whole quotient, where an inexact division would err first).
+      if (uniform(0, 1))
+        for (int v = 0; v < 3; ++v) {
+          t.x[v] = static_cast<int32_t>(floor_div(t.x[v], kSubpixelOne) * kSubpixelOne + kSubpixelHalf);
+          t.y[v] = static_cast<int32_t>(floor_div(t.y[v], kSubpixelOne) * kSubpixelOne + kSubpixelHalf);
         }
+      if (uniform(0, 1)) t = t.reversed();
+      tris.push_back(t);
     }
+    if (!matches_brute_force(W, H, tris, tiles[batch % 4], batch)) ++batches_failed;
   }
 }
 
