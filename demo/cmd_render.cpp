@@ -1,4 +1,7 @@
 // `tilerast render`: one canonical scene (or any OBJ) to PNG, or N frames timed.
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -71,9 +74,21 @@ std::vector<uint32_t> overdraw_image(const Framebuffer& fb, std::string& summary
   return img;
 }
 
+// Whether path is "-" or names the file standard output is open on (/dev/stdout, or the file it
+// was redirected to).
+bool writes_to_stdout(const std::string& path) {
+  if (path == "-") return true;
+  struct stat file, out;
+  return ::stat(path.c_str(), &file) == 0 && ::fstat(STDOUT_FILENO, &out) == 0 && file.st_dev == out.st_dev &&
+         file.st_ino == out.st_ino;
+}
+
 int run_render(RenderOptions& o) {
   if (o.scene.empty() == o.model.empty()) throw CLI::ValidationError("render", "give exactly one of --scene or --model");
   if (o.view != "color" && o.view != "depth" && o.view != "overdraw") throw CLI::ValidationError("--view", "must be color, depth or overdraw");
+  // What is printed goes to stderr when the PNG goes to stdout ("-", or a path that is stdout's file).
+  std::FILE* const messages = !o.out.empty() && writes_to_stdout(o.out) ? stderr : stdout;
+  if (o.out == "-" && ::isatty(STDOUT_FILENO)) throw CLI::ValidationError("--out", "- would write the PNG to the terminal; redirect standard output");
   SceneBuilder builder;
   const SceneSpec* spec = nullptr;
   int width = 1920, height = 1080;
@@ -115,7 +130,7 @@ int run_render(RenderOptions& o) {
       return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
     };
     const auto [fastest, slowest] = std::minmax_element(ms.begin(), ms.end());
-    std::printf("%s %dx%d %s, %d threads, tile %d: %d frames, median %.3f ms, min %.3f ms, max %.3f ms\n",
+    std::fprintf(messages, "%s %dx%d %s, %d threads, tile %d: %d frames, median %.3f ms, min %.3f ms, max %.3f ms\n",
                 spec ? spec->name.c_str() : o.model.c_str(), width, height, backend_name(renderer.backend()),
                 renderer.threads(), renderer.tile_size_for(width, height), o.frames, median_of(ms), *fastest, *slowest);
     // With -v, also each stage's median over the frames (so they need not add up to the frame's median).
@@ -125,9 +140,10 @@ int run_render(RenderOptions& o) {
         for (const StageTimes& t : stages) v.push_back(t.*field);
         return median_of(v);
       };
-      print_stages("stages (median ms):", {stage_median(&StageTimes::prepare), stage_median(&StageTimes::vertex),
-                                           stage_median(&StageTimes::primitive), stage_median(&StageTimes::raster),
-                                           stage_median(&StageTimes::lines)});
+      print_stages("stages (median ms):",
+                   {stage_median(&StageTimes::prepare), stage_median(&StageTimes::vertex), stage_median(&StageTimes::primitive),
+                    stage_median(&StageTimes::raster), stage_median(&StageTimes::lines)},
+                   messages);
     }
   } else {
     const Scene scene = build(o.frame);
@@ -135,19 +151,20 @@ int run_render(RenderOptions& o) {
   }
   // Models load on the first build(); their warnings (missing textures...) are printed once.
   for (const std::string& w : builder.warnings()) std::fprintf(stderr, "tilerast: warning: %s\n", w.c_str());
-  if (o.common.verbose) print_stats(stats);
+  if (o.common.verbose) print_stats(stats, messages);
 
   if (o.frames > 0 && o.out.empty()) return 0;
   if (o.out.empty()) o.out = (spec ? spec->name : std::string("model")) + "-frame" + std::to_string(o.frame) + ".png";
+  std::string summary;
   if (o.view == "color") {
     write_png(o.out, fb.view());
   } else {
-    std::string summary;
     const std::vector<uint32_t> img = o.view == "depth" ? depth_image(fb) : overdraw_image(fb, summary);
     write_png(o.out, ImageView{img.data(), width, height, width});
-    if (!summary.empty()) std::printf("%s\n", summary.c_str());
   }
-  std::printf("wrote %s (%dx%d, %s, %s)\n", o.out.c_str(), width, height, o.view.c_str(), backend_name(renderer.backend()));
+  if (!summary.empty()) std::fprintf(messages, "%s\n", summary.c_str());
+  std::fprintf(messages, "wrote %s (%dx%d, %s, %s)\n", o.out == "-" ? "standard output" : o.out.c_str(), width, height,
+               o.view.c_str(), backend_name(renderer.backend()));
   return 0;
 }
 
@@ -158,11 +175,13 @@ Command add_render_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("render", "Render a canonical scene (SCENES.md) or an OBJ model to PNG");
   cmd->add_option("--scene", o->scene, "Canonical scene: " + canonical_scene_list());
   cmd->add_option("--model", o->model, "An OBJ file, placed, lit and seen as the canonical scenes are");
-  cmd->add_option("--frame", o->frame, "Frame k: the model turned k degrees about +Y")->check(CLI::Range(0, 1000000));
-  cmd->add_option("--frames", o->frames, "Render frames 0..N-1 and print median/min/max ms per frame (with -v, each stage's median too)")->check(CLI::Range(1, 1000000));
+  CLI::Option* frame = cmd->add_option("--frame", o->frame, "Frame k: the model turned k degrees about +Y")->check(CLI::Range(0, 1000000));
+  cmd->add_option("--frames", o->frames, "Render frames 0..N-1 and print median/min/max ms per frame (with -v, each stage's median too); the PNG is of frame N-1")
+      ->check(CLI::Range(1, 1000000))
+      ->excludes(frame);
   cmd->add_option("--size", o->size, "Frame size WxH (default: the scene's)");
   cmd->add_option("--view", o->view, "What to write: color, depth or overdraw");
-  cmd->add_option("--out", o->out, "PNG file to write");
+  cmd->add_option("--out", o->out, "PNG file to write (- for standard output)");
   o->common.add_to(*cmd);
   return [o] { return run_render(*o); };
 }

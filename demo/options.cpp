@@ -1,7 +1,10 @@
 #include "options.h"
 
+#include <algorithm>
 #include <cstdio>
+#include <optional>
 #include <stdexcept>
+#include <string_view>
 
 #include "pipeline/framebuffer.h"
 
@@ -61,21 +64,36 @@ Projection CommonOptions::projection_kind() const {
   return projection == "ortho" ? Projection::Orthographic : Projection::Perspective;
 }
 
-void parse_size(const std::string& text, int& width, int& height) {
-  int w = 0, h = 0;
-  char x = 0, extra = 0;
-  if (std::sscanf(text.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X')) {
-    throw CLI::ValidationError("--size", "expected WxH, e.g. 1920x1080, got '" + text + "'");
-  }
-  if (w < 1 || h < 1 || w > kMaxFrameSide || h > kMaxFrameSide) {
-    throw CLI::ValidationError("--size", text + " is outside 1x1 .. " + std::to_string(kMaxFrameSide) + "x" + std::to_string(kMaxFrameSide));
-  }
-  width = w;
-  height = h;
+namespace {
+
+// A side of --size: decimal digits only (no sign, space or exponent: sscanf's %d took " 64" and
+// "+64", and wrapped 4294967360 round to 64). A longer number than any side is out of range, as
+// 99999 is, not malformed.
+std::optional<long long> parse_side(std::string_view text) {
+  if (text.empty() || text.find_first_not_of("0123456789") != std::string_view::npos) return std::nullopt;
+  text.remove_prefix(std::min(text.find_first_not_of('0'), text.size()));
+  if (text.size() > 9) return kMaxFrameSide + 1LL;
+  long long side = 0;
+  for (char c : text) side = side * 10 + (c - '0');
+  return side;
 }
 
-void print_stats(const FrameStats& s) {
-  std::printf(
+}  // namespace
+
+void parse_size(const std::string& text, int& width, int& height) {
+  const std::size_t x = text.find_first_of("xX");
+  const auto w = x == std::string::npos ? std::nullopt : parse_side(std::string_view(text).substr(0, x));
+  const auto h = x == std::string::npos ? std::nullopt : parse_side(std::string_view(text).substr(x + 1));
+  if (!w || !h) throw CLI::ValidationError("--size", "expected WxH, e.g. 1920x1080, got '" + text + "'");
+  if (*w < 1 || *h < 1 || *w > kMaxFrameSide || *h > kMaxFrameSide) {
+    throw CLI::ValidationError("--size", text + " is outside 1x1 .. " + std::to_string(kMaxFrameSide) + "x" + std::to_string(kMaxFrameSide));
+  }
+  width = static_cast<int>(*w);
+  height = static_cast<int>(*h);
+}
+
+void print_stats(const FrameStats& s, std::FILE* to) {
+  std::fprintf(to,
       "triangles: %llu submitted, %llu culled (instance), %llu back-facing, %llu outside, %llu clipped, "
       "%llu invalid, %llu degenerate, %llu empty, %llu drawn\n"
       "setup: %llu screen triangles, %llu bin entries (%llu whole tiles); pixels: %llu covered, %llu shaded\n",
@@ -84,11 +102,11 @@ void print_stats(const FrameStats& s) {
       (unsigned long long)s.dropped_degenerate, (unsigned long long)s.dropped_empty, (unsigned long long)s.drawn,
       (unsigned long long)s.screen_triangles, (unsigned long long)s.bin_entries, (unsigned long long)s.full_tile_entries,
       (unsigned long long)s.pixels_covered, (unsigned long long)s.pixels_shaded);
-  print_stages("stages (ms):", s.stages);
+  print_stages("stages (ms):", s.stages, to);
 }
 
-void print_stages(const char* title, const StageTimes& t) {
-  std::printf("%s prepare %.3f, vertex %.3f, primitive %.3f, raster %.3f, lines %.3f\n", title, t.prepare, t.vertex,
+void print_stages(const char* title, const StageTimes& t, std::FILE* to) {
+  std::fprintf(to, "%s prepare %.3f, vertex %.3f, primitive %.3f, raster %.3f, lines %.3f\n", title, t.prepare, t.vertex,
               t.primitive, t.raster, t.lines);
 }
 

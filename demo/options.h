@@ -1,6 +1,7 @@
 #pragma once
 // Options shared by `render`, `demo` and `info` (and in part `check`): shading, projection, backend,
 // threads, tiles.
+#include <cstdio>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -26,7 +27,8 @@ struct CommonOptions {
 // unlit, flat, gouraud or phong; `otherwise` for any other name (an option left empty).
 ShadingMode shading_mode(const std::string& name, ShadingMode otherwise);
 
-void print_stats(const FrameStats& s);
-void print_stages(const char* title, const StageTimes& t);  // one line: each stage's milliseconds
+// (To `to`: stderr where stdout carries a PNG.)
+void print_stats(const FrameStats& s, std::FILE* to = stdout);
+void print_stages(const char* title, const StageTimes& t, std::FILE* to = stdout);  // one line: each stage's milliseconds
 
 }  // namespace tr::cli

@@ -1,8 +1,9 @@
 // The width-neutral raster kernel, included by raster_<isa>.cpp inside namespace tr::<isa> after
 // that ISA's isa_<isa>.h (vf, vi, vm, kLanes and the vf_*/vi_*/m_* operations).
 //
-// Coverage comes from the same exact scanline walk as the scalar reference (edge_walk.h); the span
-// of each row is then processed kLanes pixels at a time, in groups aligned to kLanes so that every
+// Coverage is the scalar reference's exact pixel set: each row's span has the ends of its scanline
+// walk (edge_walk.h), found for several rows at a time (row_spans), or small triangles' blocks test the
+// exact edge functions. A span is then processed kLanes pixels at a time, in groups aligned to kLanes so that every
 // colour/depth access is one aligned vector (rows are padded to 16 pixels, tiles start at
 // multiples of 16, so a group never leaves its tile). The ragged ends of a span are lane masks.
 // Every value is computed with the IEEE operations of raster_scalar.cpp / shade_scalar.h in the

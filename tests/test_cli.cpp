@@ -127,7 +127,64 @@ TEST(Cli, BadSizes) {
   expect_error(run("render --scene spot-console --size 99999x10" + out), "--size");
   expect_error(run("render --scene spot-console --size abc" + out), "expected WxH");
   expect_error(run("render --scene spot-console --size 10x10x" + out), "--size");
+  // Sides past int were wrapped round (4294967360 was 64); signs and spaces are not sizes.
+  expect_error(run("render --scene spot-console --size 4294967360x10" + out), "4294967360x10 is outside 1x1 .. 8192x8192");
+  expect_error(run("render --scene spot-console --size 99999999999999999999x10" + out), "is outside");
+  expect_error(run("render --scene spot-console --size -64x48" + out), "expected WxH");
+  expect_error(run("render --scene spot-console --size '+64x48'" + out), "expected WxH");
+  expect_error(run("render --scene spot-console --size ' 64x48'" + out), "expected WxH");
   EXPECT_FALSE(fs::exists(dir.file("x.png")));
+  ASSERT_EQ(run("render --scene spot-console --size 0064x048" + out).code, 0);
+  uint32_t w = 0, h = 0;
+  ASSERT_TRUE(png_size(dir.file("x.png"), w, h));
+  EXPECT_EQ(w, 64u);
+  EXPECT_EQ(h, 48u);
+}
+
+// --out - (or a path that is stdout's own file) puts the PNG on standard output, and whatever is
+// printed goes to stderr: the "wrote" line had overwritten the PNG's signature.
+TEST(Cli, PngOnStandardOutput) {
+  TempDir dir;
+  const std::string bin = std::string("'") + TILERAST_BINARY + "'";
+  const std::string ref = dir.file("ref.png");
+  ASSERT_EQ(run("render --scene spot-console --view overdraw --out '" + ref + "'").code, 0);
+  std::ifstream rf(ref, std::ios::binary);
+  const std::string want((std::istreambuf_iterator<char>(rf)), std::istreambuf_iterator<char>());
+  for (const std::string out : {"-", "/dev/stdout"}) {
+    const std::string png = dir.file("out.png"), messages = dir.file("messages.txt");
+    const Result r = shell("(" + bin + " render --scene spot-console -v --view overdraw --out " + out + " > '" + png +
+                           "' 2> '" + messages + "')");
+    ASSERT_EQ(r.code, 0) << out << ": " << r.out;
+    std::ifstream pf(png, std::ios::binary);
+    EXPECT_TRUE(std::string((std::istreambuf_iterator<char>(pf)), std::istreambuf_iterator<char>()) == want) << out;
+    std::ifstream m(messages);
+    const std::string text((std::istreambuf_iterator<char>(m)), std::istreambuf_iterator<char>());
+    EXPECT_NE(text.find("triangles: "), std::string::npos) << text;
+    EXPECT_NE(text.find("overdraw: "), std::string::npos) << text;
+    EXPECT_NE(text.find("wrote "), std::string::npos) << text;
+  }
+}
+
+// A PNG that cannot be written whole leaves the file that was there as it was (it is written
+// beside it and renamed over it), and no file of its own.
+TEST(Cli, FailedWriteKeepsTheFileThatWasThere) {
+  TempDir dir;
+  const std::string png = dir.write("keep.png", "what was there");
+  const std::string bin = std::string("'") + TILERAST_BINARY + "'";
+  const Result r = shell("(trap '' XFSZ; ulimit -f 4; " + bin + " render --scene spot-console --size 1000x1000 --out '" + png + "')");
+  expect_error(r, png + ": cannot write PNG: File too large");
+  std::ifstream f(png);
+  const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text, "what was there");
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(fs::path(png).parent_path())) files += e.is_regular_file();
+  EXPECT_EQ(files, 1);
+  // Written whole, it replaces the file, keeping its permissions.
+  fs::permissions(png, fs::perms::owner_read | fs::perms::owner_write);
+  ASSERT_EQ(run("render --scene spot-console --out '" + png + "'").code, 0);
+  uint32_t w = 0, h = 0;
+  ASSERT_TRUE(png_size(png, w, h));
+  EXPECT_EQ(fs::status(png).permissions() & fs::perms::all, fs::perms::owner_read | fs::perms::owner_write);
 }
 
 TEST(Cli, UnknownOptionAndBackend) {
@@ -186,6 +243,8 @@ TEST(Cli, FramesPrintsOneTimingLine) {
   ASSERT_EQ(v.code, 0) << v.out;
   for (const char* line : {"\nstages (ms): prepare ", "\nstages (median ms): prepare "}) EXPECT_NE(v.out.find(line), std::string::npos) << line << v.out;
   for (const char* word : {", vertex ", ", primitive ", ", raster ", ", lines "}) EXPECT_NE(v.out.find(word), std::string::npos) << word << v.out;
+  // The PNG of --frames N is frame N - 1's: a --frame beside it would be ignored.
+  expect_error(run("render --scene spot-console --frames 3 --frame 5"), "--frame excludes --frames");
 }
 
 // --model paths are relative to the working directory (README: `render --model assets/teapot.obj`

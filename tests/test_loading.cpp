@@ -374,6 +374,34 @@ TEST(BadInput, FaceIndexOutOfRange) {
   expect_load_error(d.write("g.obj", std::string(kTriangle) + "f 0 1 2\n"), "");
 }
 
+// tinyobjloader alone wraps indices past int round (4294967297 is vertex 1), reads "1.5" as 1 and
+// stops a corner at a stray character; each is refused, with the corner and the line.
+TEST(BadInput, MalformedOrHugeFaceIndices) {
+  TempDir d;
+  const std::string tri(kTriangle);
+  expect_load_error(d.write("wrap.obj", tri + "f 4294967297 2 3\n"), "face index out of range in face corner '4294967297' (line 4)");
+  expect_load_error(d.write("huge.obj", tri + "f 1 2 99999999999999999999\n"), "out of range");
+  expect_load_error(d.write("neg.obj", tri + "f 1 2 -2147483648\n"), "out of range");
+  expect_load_error(d.write("frac.obj", tri + "f 1.5 2 3\n"), "malformed index in face corner '1.5' (line 4)");
+  expect_load_error(d.write("tail.obj", tri + "f 1 2 3x\n"), "malformed index");
+  expect_load_error(d.write("slashes.obj", tri + "vt 0 0\nf 1/1/1/1 2/1 3/1\n"), "malformed index");
+  expect_load_error(d.write("empty.obj", tri + "f 1/ 2 3\n"), "malformed index");
+  // v//n, v/t and relative indices are corners too.
+  const Model m = load_obj(d.write("ok.obj", tri + "vn 0 0 1\nvt 0 0\nf 1//1 2//1 -1//-1\nf 1/1 2/1 3/1\n"));
+  EXPECT_EQ(m.mesh.triangle_count(), 2u);
+}
+
+// A coordinate must be a number whole: tinyobjloader reads "a" as 0 and "0,5" as 0.
+TEST(BadInput, MalformedCoordinates) {
+  TempDir d;
+  expect_load_error(d.write("letters.obj", "v a b c\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"), "malformed coordinate 'a' (line 1)");
+  expect_load_error(d.write("comma.obj", "v 0 0 0\nv 0,5 0 0\nv 0 1 0\nf 1 2 3\n"), "malformed coordinate '0,5' (line 2)");
+  expect_load_error(d.write("vt.obj", std::string(kTriangle) + "vt 0.5x 0\nf 1/1 2/1 3/1\n"), "malformed coordinate");
+  // Signs, exponents, CRLF line endings, comments and a UTF-8 byte order mark are all fine.
+  const Model m = load_obj(d.write("ok.obj", "\xEF\xBB\xBFv 0 0 0\r\nv +1e0 -0 0 # x\r\nv 0 1.0E+0 .0\r\nf 1 2 3\r\n"));
+  EXPECT_EQ(m.mesh.triangle_count(), 1u);
+}
+
 TEST(BadInput, NegativeIndicesAreResolved) {
   TempDir d;
   const Model m = load_obj(d.write("neg.obj", std::string(kTriangle) + "f -3 -2 -1\n"));
@@ -525,6 +553,19 @@ TEST(BadInput, OversizedTextureIsRefusedBeforeDecoding) {
     ADD_FAILURE() << "loaded";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("larger than"), std::string::npos) << e.what();
+  }
+  // 20000 x 20000: stb's own header check refuses it ("unknown image type"); the message is ours.
+  f.open(path, std::ios::binary | std::ios::in | std::ios::out);
+  f.seekp(16);
+  const char side[4] = {0x00, 0x00, 0x4e, 0x20};
+  f.write(side, 4);
+  f.write(side, 4);
+  f.close();
+  try {
+    load_texture(path);
+    ADD_FAILURE() << "loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("image is 20000 x 20000, larger than"), std::string::npos) << e.what();
   }
 }
 

@@ -1,5 +1,10 @@
 #include "present/png_writer.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -12,6 +17,75 @@
 #include <stb/stb_image_write.h>
 
 namespace tr {
+
+namespace {
+
+// Writes all of `bytes` to f and closes it (unless it is stdout); the errno of the first failure, or 0.
+int write_and_close(std::FILE* f, const std::vector<unsigned char>& bytes) {
+  int reason = 0;
+  if (std::fwrite(bytes.data(), 1, bytes.size(), f) != bytes.size() || std::fflush(f) != 0) reason = errno ? errno : EIO;
+  if (f != stdout && std::fclose(f) != 0 && reason == 0) reason = errno ? errno : EIO;
+  return reason;
+}
+
+[[noreturn]] void write_failed(const std::string& path, int reason) {
+  throw std::runtime_error(path + ": cannot write PNG: " + std::strerror(reason));
+}
+
+// A new file beside `path` for the PNG to be written into and then renamed over path, so that a
+// failed write leaves what was there before. Made with the permissions fopen would give path
+// (0666 less the umask). nullptr (and no file) when none can be made there.
+std::FILE* open_beside(const std::string& path, std::string& temp) {
+  static std::atomic<unsigned> serial{0};
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    temp = path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(serial++);
+    const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd >= 0) {
+      if (std::FILE* f = ::fdopen(fd, "wb")) return f;
+      ::close(fd);
+      ::unlink(temp.c_str());
+      return nullptr;
+    }
+    if (errno != EEXIST) return nullptr;
+  }
+  return nullptr;
+}
+
+// The whole of `bytes` as the file at path ("-": standard output). A regular file (or a path that
+// names nothing yet) is replaced only once the new one is written whole; anything else (a device
+// such as /dev/stdout or /dev/full, a FIFO, a symbolic link) is written in place, as fopen would.
+void write_file_whole(const std::string& path, const std::vector<unsigned char>& bytes) {
+  if (path == "-") {
+    if (const int reason = write_and_close(stdout, bytes)) write_failed("standard output", reason);
+    return;
+  }
+  struct stat st;
+  const bool exists = ::lstat(path.c_str(), &st) == 0;
+  std::string temp;
+  std::FILE* f = nullptr;
+  // (A regular file this process may not write is left to fopen to refuse, not replaced.)
+  if (!exists || (S_ISREG(st.st_mode) && ::access(path.c_str(), W_OK) == 0)) {
+    f = open_beside(path, temp);
+    if (f && exists) ::fchmod(::fileno(f), st.st_mode & 07777);  // the replaced file's permissions
+  }
+  if (!f) {  // in place (or the directory has no room for a second file: then as before)
+    temp.clear();
+    f = std::fopen(path.c_str(), "wb");
+    if (!f) write_failed(path, errno);
+  }
+  int reason = write_and_close(f, bytes);
+  if (!temp.empty()) {
+    if (reason == 0 && ::rename(temp.c_str(), path.c_str()) != 0) reason = errno;
+    if (reason != 0) ::unlink(temp.c_str());
+  } else if (reason != 0) {
+    // No truncated PNG left behind; only a regular file is removed (never a device such as /dev/full).
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(path, ec)) std::filesystem::remove(path, ec);
+  }
+  if (reason != 0) write_failed(path, reason);
+}
+
+}  // namespace
 
 void write_png(const std::string& path, const ImageView& image) {
   if (!image.pixels || image.width <= 0 || image.height <= 0 || image.stride < image.width) {
@@ -48,20 +122,7 @@ void write_png(const std::string& path, const ImageView& image) {
       png.out_of_memory) {
     throw std::runtime_error(path + ": cannot write PNG (encoding failed)");
   }
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) throw std::runtime_error(path + ": cannot write PNG: " + std::strerror(errno));
-  bool ok = std::fwrite(png.bytes.data(), 1, png.bytes.size(), f) == png.bytes.size() && std::fflush(f) == 0;
-  int reason = ok ? 0 : errno;
-  if (std::fclose(f) != 0 && ok) {
-    ok = false;
-    reason = errno;
-  }
-  if (!ok) {
-    // No truncated PNG left behind; only a regular file is removed (never a device such as /dev/full).
-    std::error_code ec;
-    if (std::filesystem::is_regular_file(path, ec)) std::filesystem::remove(path, ec);
-    throw std::runtime_error(path + ": cannot write PNG: " + std::strerror(reason));
-  }
+  write_file_whole(path, png.bytes);
 }
 
 std::vector<uint32_t> read_png_rgba(const std::string& path, int& w, int& h) {

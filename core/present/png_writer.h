@@ -8,9 +8,11 @@
 
 namespace tr {
 
-// Writes the view as an 8-bit RGBA PNG. Throws std::runtime_error("<path>: cannot write PNG: <reason>")
-// when the file cannot be opened or written whole (a partly written regular file is removed), and
-// std::invalid_argument for an empty or inconsistent view.
+// Writes the view as an 8-bit RGBA PNG to path ("-": standard output). A regular file is replaced
+// only once the new one is written whole (through a file beside it, renamed over it), so a failed
+// write leaves what was there. Throws std::runtime_error("<path>: cannot write PNG: <reason>") when
+// the file cannot be opened or written whole, and std::invalid_argument for an empty or
+// inconsistent view.
 void write_png(const std::string& path, const ImageView& image);
 
 // Reads a PNG (or any stb_image format) as packed RGBA (pack_rgba), row 0 at the top, rows tightly

@@ -1,6 +1,8 @@
 #include "scene/obj_loader.h"
 
+#include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -79,12 +81,68 @@ std::string read_whole_file(const std::string& path) {
 
 // tinyobjloader reads "nan" and "inf" as 0 without a word, so non-finite coordinates written as
 // text are caught here (overflowing literals such as 1e999 become infinities and are caught after
-// parsing). The same pass collects the mtllib names, to resolve texture paths per MTL file, and
+// parsing), with malformed numbers and face indices (check_numbers, check_face). The same pass collects the mtllib names, to resolve texture paths per MTL file, and
 // counts face lines so that an enormous file is refused before it is parsed.
 struct PreScan {
   std::vector<std::string> mtllibs;
   std::size_t face_lines = 0;
 };
+
+// The fields of a line, split at spaces and tabs (a CR of a CRLF line ending is a separator too).
+template <class F>
+void for_each_field(std::string_view line, F&& f) {
+  std::size_t p = 0;
+  while ((p = line.find_first_not_of(" \t\r", p)) != std::string_view::npos) {
+    const std::size_t e = std::min(line.find_first_of(" \t\r", p), line.size());
+    f(line.substr(p, e - p));
+    p = e;
+  }
+}
+
+// tinyobjloader reads what is not a number as 0, and a number up to its first stray character, all
+// without a word ("v a b c" is the origin, "v 0,5 0 0" is x = 0): every field of a v, vt or vn line
+// must be a number whole.
+void check_numbers(std::string_view fields, const std::string& path, std::size_t line_no) {
+  for_each_field(fields, [&](std::string_view field) {
+    if (field.size() > 1 && field[0] == '+') field.remove_prefix(1);  // (from_chars takes no '+')
+    double value;
+    const auto [end, ec] = std::from_chars(field.data(), field.data() + field.size(), value);
+    if (end != field.data() + field.size() || (ec != std::errc() && ec != std::errc::result_out_of_range)) {
+      fail(path, "malformed coordinate '" + std::string(field) + "' (line " + std::to_string(line_no) + ")");
+    }
+  });
+}
+
+// A face's corners are v, v/t, v//n or v/t/n, each index a non-zero integer (negative: relative)
+// within int: tinyobjloader reads "1.5" as 1 and wraps 4294967297 round to 1.
+void check_face(std::string_view fields, const std::string& path, std::size_t line_no) {
+  for_each_field(fields, [&](std::string_view corner) {
+    const auto bad = [&](const char* what) {
+      fail(path, what + (" in face corner '" + std::string(corner) + "' (line " + std::to_string(line_no) + ")"));
+    };
+    int part = 0;
+    std::size_t p = 0;
+    for (;; ++part) {
+      const std::size_t slash = std::min(corner.find('/', p), corner.size());
+      const std::string_view index = corner.substr(p, slash - p);
+      // Only the texture coordinate of v//n may be left out.
+      if (!(index.empty() && part == 1 && slash < corner.size())) {
+        long long value = 0;
+        const auto [end, ec] = std::from_chars(index.data(), index.data() + index.size(), value);
+        if (index.empty() || end != index.data() + index.size() || (ec != std::errc() && ec != std::errc::result_out_of_range)) {
+          bad("malformed index");
+        }
+        if (ec == std::errc::result_out_of_range || value == 0 || value > std::numeric_limits<int>::max() ||
+            value < -static_cast<long long>(std::numeric_limits<int>::max())) {
+          bad("face index out of range");
+        }
+      }
+      if (slash == corner.size()) break;
+      if (part == 2) bad("malformed index");
+      p = slash + 1;
+    }
+  });
+}
 
 PreScan prescan(const std::string& text, const std::string& path) {
   PreScan scan;
@@ -106,11 +164,13 @@ PreScan prescan(const std::string& text, const std::string& path) {
     };
     if (starts("f")) {
       ++scan.face_lines;
+      check_face(line.substr(1), path, line_no);
     } else if (starts("v") || starts("vn") || starts("vt")) {
       const std::size_t kw = line.find_first_of(" \t");
       if (line.find_first_of("nNiI", kw) != std::string_view::npos) {
-        fail(path, "non-finite or malformed coordinate (line " + std::to_string(line_no) + ")");
+        fail(path, "non-finite coordinate (line " + std::to_string(line_no) + ")");
       }
+      check_numbers(line.substr(kw), path, line_no);
     } else if (starts("mtllib")) {
       std::size_t p = 6;
       while (p < line.size()) {
@@ -214,6 +274,8 @@ std::string resolve_texture(const std::string& texname, const fs::path& obj_dir,
 Model load_obj(const std::string& path, LoadWarnings* warnings) {
   WarningSink warn(warnings);
   std::string text = read_whole_file(path);
+  // A UTF-8 byte order mark would make the first line's keyword unknown to tinyobjloader.
+  if (text.size() >= 3 && text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);
   const PreScan scan = prescan(text, path);
   if (scan.face_lines > kMaxTriangles) fail(path, "more than 50 million faces");
 

@@ -1,6 +1,10 @@
 #include "scene/texture.h"
 
+#include <algorithm>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <stdexcept>
 #include <system_error>
@@ -22,6 +26,20 @@ std::string stb_reason() {
   return r ? r : "unknown error";
 }
 
+// The size in a PNG's IHDR chunk, when path starts with a PNG signature and one.
+bool png_header_size(const std::string& path, int& w, int& h) {
+  unsigned char b[24];
+  std::ifstream in(path, std::ios::binary);
+  if (!in.read(reinterpret_cast<char*>(b), sizeof b)) return false;
+  static const unsigned char kStart[16] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n', 0, 0, 0, 13, 'I', 'H', 'D', 'R'};
+  if (std::memcmp(b, kStart, sizeof kStart) != 0) return false;
+  const auto be32 = [&](int at) { return (uint32_t{b[at]} << 24) | (uint32_t{b[at + 1]} << 16) | (uint32_t{b[at + 2]} << 8) | b[at + 3]; };
+  // (Sides beyond int are shown as the largest int: all that matters is that they are too large.)
+  w = static_cast<int>(std::min<uint32_t>(be32(16), INT32_MAX));
+  h = static_cast<int>(std::min<uint32_t>(be32(20), INT32_MAX));
+  return true;
+}
+
 }  // namespace
 
 Texture load_texture(const std::string& path, std::size_t max_texels) {
@@ -34,7 +52,11 @@ Texture load_texture(const std::string& path, std::size_t max_texels) {
 
   // The header is enough to refuse an enormous image before stb allocates for it.
   int w = 0, h = 0, channels = 0;
-  if (!stbi_info(path.c_str(), &w, &h, &channels)) fail(path, "not a readable image (" + stb_reason() + ")");
+  if (!stbi_info(path.c_str(), &w, &h, &channels)) {
+    // stb refuses a PNG of over 2^30 bytes decoded in its header check, saying only "unknown image type".
+    if (!png_header_size(path, w, h)) fail(path, "not a readable image (" + stb_reason() + ")");
+    if (w <= kMaxTextureSide && h <= kMaxTextureSide) fail(path, "not a readable image (" + stb_reason() + ")");
+  }
   if (w <= 0 || h <= 0) fail(path, "image has no pixels");
   if (w > kMaxTextureSide || h > kMaxTextureSide) {
     fail(path, "image is " + std::to_string(w) + " x " + std::to_string(h) + ", larger than the limit of " +
