@@ -1,5 +1,6 @@
 // `tilerast demo`: models turning in the terminal, with an orbit camera, a HUD and live switches
 // (shading, projection, backend, threads). Frame k+1 renders while frame k is written.
+#include <fcntl.h>
 #include <poll.h>
 #include <unistd.h>
 
@@ -44,7 +45,7 @@ struct DemoOptions {
 
 constexpr float kStartDistance = 2.5f, kMinDistance = 0.6f, kMaxDistance = 20.0f;
 constexpr float kKeyStepDeg = 5.0f, kDragStepDeg = 3.0f, kZoomStep = 1.1f;
-constexpr int kOutFd = 1, kInFd = 0;
+constexpr int kOutFd = 1;
 constexpr uint32_t kHudFg = pack_rgba(240, 240, 240), kHudBg = pack_rgba(0, 0, 0);
 // Shown when the terminal size cannot be read (stdout is a file or a pipe) and --size is absent.
 constexpr int kFallbackCols = 80, kFallbackRows = 24;
@@ -161,7 +162,10 @@ struct PresentOutcome {
 class Demo {
  public:
   explicit Demo(DemoOptions& o) : o_(o) {}
-  ~Demo() { stop_presenting(); }
+  ~Demo() {
+    stop_presenting();
+    if (owned_in_fd_ >= 0) ::close(owned_in_fd_);
+  }
   int run();
 
  private:
@@ -176,6 +180,9 @@ class Demo {
   void present(const ImageView& view, bool must_deliver);
   void stop_presenting();
   bool quit_signalled() const { return term_ && term_->quit_requested(); }
+  bool open_input();  // the terminal to read keys and answers from; false (and a message) when none
+  void wait_until(Clock::time_point t);
+  ImageView on_screen(const ImageView& view) const;
   void hold_last_frame();
   void wait_for_answers();  // before the terminal is given back: the answers still on their way
   void answer_read() {
@@ -187,6 +194,10 @@ class Demo {
   DemoOptions& o_;
   bool tty_ = false, hud_ = true, fixed_size_ = false;
   int fixed_w_ = 0, fixed_h_ = 0;
+  int in_fd_ = 0;         // stdin, or /dev/tty when stdin is not the terminal
+  int owned_in_fd_ = -1;  // /dev/tty, opened here
+  // The terminal's size in pixels, to which a frame larger than it (--size) is clipped.
+  std::optional<TerminalSize> screen_px_;
   Glyph glyph_ = Glyph::HalfBlock;
   std::unique_ptr<Terminal> term_;
   std::unique_ptr<Renderer> renderer_;
@@ -232,6 +243,49 @@ class Demo {
   int64_t fps_window_frames_ = 0;
   double hud_fps_ = 0.0;
 };
+
+// A frame larger than the terminal (--size) is shown clipped to it: its rows had wrapped, and
+// every row after the first landed in the wrong place.
+ImageView Demo::on_screen(const ImageView& view) const {
+  if (!screen_px_) return view;
+  ImageView v = view;
+  v.width = std::min(v.width, screen_px_->cols);
+  v.height = std::min(v.height, screen_px_->rows);
+  return v;
+}
+
+// Keys and the terminal's answers come from standard input; when that is not a terminal (`< file`,
+// a pipe) they come from the terminal the frames go to, opened by its name. (Read from a file or a
+// pipe, the demo could not be quit with q, and the answers were echoed into the picture.)
+bool Demo::open_input() {
+  if (Terminal::is_terminal(0)) return true;
+  const char* name = ::ttyname(kOutFd);
+  const int fd = name ? ::open(name, O_RDWR | O_CLOEXEC | O_NOCTTY) : -1;
+  if (fd >= 0 && Terminal::is_terminal(fd)) {
+    in_fd_ = owned_in_fd_ = fd;
+    return true;
+  }
+  if (fd >= 0) ::close(fd);
+  std::fprintf(stderr, "tilerast: error: standard input is not a terminal, and the demo reads its keys there "
+                       "(use --frames N with standard output not a terminal to run without keys)\n");
+  return false;
+}
+
+// Sleeps until t, reading keys and the terminal's answers as they come: an answer read only when the
+// loop next woke would have made the round trip look as long as the frame period (--fps 10: 95 ms).
+void Demo::wait_until(Clock::time_point t) {
+  while (term_ && !quit_ && !quit_signalled()) {
+    const auto left = t - Clock::now();
+    if (left <= Clock::duration::zero()) return;
+    const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(left).count();
+    const timespec timeout{static_cast<time_t>(ns / 1'000'000'000), static_cast<long>(ns % 1'000'000'000)};
+    pollfd pfd{in_fd_, POLLIN, 0};
+    const int ready = ::ppoll(&pfd, 1, &timeout, nullptr);
+    if (ready > 0 && !(pfd.revents & POLLIN)) break;  // hung up: sleep the rest
+    if (ready > 0) handle_input();
+  }
+  std::this_thread::sleep_until(t);
+}
 
 void Demo::handle_event(const InputEvent& e) {
   auto cycle_backend = [&] {
@@ -295,8 +349,9 @@ void Demo::handle_input() {
   if (term_->needs_repaint()) {  // (after SIGCONT: the stop read the answers on their way)
     invalidate_ = true;
     flow_.forget_unanswered();
+    resize_ = true;  // a SIGWINCH while stopped went to the shell
   }
-  if (term_->resized() && !fixed_size_) resize_ = true;
+  if (term_->resized()) resize_ = true;
 }
 
 // Frame sizes from --size or the terminal: the image fills the screen, less a HUD row.
@@ -305,8 +360,10 @@ void Demo::resize_frames() {
   const int px_per_row = glyph_ == Glyph::HalfBlock ? 2 : 1;
   int hud_px = hud_ ? px_per_row : 0;
   int w = fixed_w_, h = fixed_h_;
+  const std::optional<TerminalSize> ts = term_ ? term_->size() : Terminal::size_of(kOutFd);
+  screen_px_.reset();
+  if (ts && tty_) screen_px_ = TerminalSize{ts->cols, ts->rows * px_per_row};
   if (!fixed_size_) {
-    std::optional<TerminalSize> ts = term_ ? term_->size() : Terminal::size_of(kOutFd);
     const TerminalSize cells = ts.value_or(TerminalSize{kFallbackCols, kFallbackRows});
     w = cells.cols;
     // A terminal of one row has no room for the HUD: the image gets the row.
@@ -356,7 +413,7 @@ void Demo::start_present(FrameSlot& slot, bool must_deliver) {
   if (!presenting_.joinable()) presenting_ = std::thread([this] { present_loop(); });
   {
     const std::lock_guard<std::mutex> lock(present_mutex_);
-    job_view_ = slot.view();
+    job_view_ = on_screen(slot.view());
     job_must_deliver_ = must_deliver;
     job_ready_ = true;
     job_done_ = false;
@@ -435,7 +492,7 @@ bool Demo::finish_present() {
 
 void Demo::hold_last_frame() {
   while (!quit_ && !quit_signalled()) {
-    pollfd pfd{kInFd, POLLIN, 0};
+    pollfd pfd{in_fd_, POLLIN, 0};
     if (::poll(&pfd, 1, 200) > 0 && (pfd.revents & (POLLHUP | POLLERR | POLLNVAL)) && !(pfd.revents & POLLIN)) break;
     if (!term_) break;
     for (const InputEvent& e : term_->poll_input()) {
@@ -454,7 +511,7 @@ void Demo::wait_for_answers() {
   if (!term_) return;
   const auto give_up = Clock::now() + (flow_.answering() ? std::chrono::milliseconds(1000) : std::chrono::milliseconds(200));
   while (flow_.unanswered() > 0 && Clock::now() < give_up) {
-    pollfd pfd{kInFd, POLLIN, 0};
+    pollfd pfd{in_fd_, POLLIN, 0};
     if (::poll(&pfd, 1, 20) > 0 && (pfd.revents & (POLLHUP | POLLERR | POLLNVAL)) && !(pfd.revents & POLLIN)) break;
     for (const InputEvent& e : term_->poll_input())
       if (e.key == Key::StatusReport) answer_read();
@@ -523,7 +580,9 @@ int Demo::run() {
   presenter_ = std::make_unique<ConsolePresenter>(po);
 
   if (tty_) {
+    if (!open_input()) return 1;
     Terminal::Options to;
+    to.in_fd = in_fd_;
     to.mouse = true;
     to.graceful_quit = true;
     term_ = std::make_unique<Terminal>(to);
@@ -556,7 +615,7 @@ int Demo::run() {
       const bool last_one = o_.frames > 0 && frames_ + 1 == o_.frames;
       if (!last_one && !flow_.may_send(Clock::now(), period)) {
         const auto w0 = Clock::now();
-        pollfd pfd{kInFd, POLLIN, 0};
+        pollfd pfd{in_fd_, POLLIN, 0};
         ::poll(&pfd, 1, 5);
         waited_ms_ += std::chrono::duration<double, std::milli>(Clock::now() - w0).count();
         continue;
@@ -583,14 +642,14 @@ int Demo::run() {
         deadline += period;
         // After a stall, start over from now instead of rushing to catch up.
         if (deadline < now - period) deadline = now;
-        std::this_thread::sleep_until(deadline);
+        wait_until(deadline);
       }
     }
     loop_seconds = std::chrono::duration<double>(Clock::now() - start).count();
     const bool delivered = finish_present() && !quit_signalled() && frames_ == o_.frames;
     if (!o_.dump_last_frame.empty()) {
       // Only the slot of a frame that was encoded holds what the terminal shows.
-      if (last_presented_) write_png(o_.dump_last_frame, last_presented_->view());
+      if (last_presented_) write_png(o_.dump_last_frame, last_presented_->fb.view());
       else if (output_error_.empty() && frames_ > 0) error = "the last frame was not shown; " + o_.dump_last_frame + " not written";
     }
     if (o_.hold && delivered) hold_last_frame();
@@ -624,13 +683,13 @@ Command add_demo_command(CLI::App& app) {
   cmd->add_option("--fps", o->fps, "Frame rate cap (0 = as fast as the terminal takes frames)")->check(CLI::Range(0, 1000));
   cmd->add_option("--frames", o->frames, "Quit after N frames and print statistics to stderr")->check(CLI::Range(1, 100000000));
   cmd->add_option("--hud", o->hud, "Status line on the top row: on or off")->check(CLI::IsMember({"on", "off"}));
-  cmd->add_option("--dump-last-frame", o->dump_last_frame, "Write the pixels of the last presented frame to this PNG");
+  cmd->add_option("--dump-last-frame", o->dump_last_frame, "Write the rendered pixels of the last presented frame (without the HUD row) to this PNG");
   cmd->add_flag("--hold", o->hold, "Keep the last frame on screen until q, Esc or a signal");
   cmd->add_option("--color", o->color, "truecolor, 256 or auto (from COLORTERM and TERM)")
       ->check(CLI::IsMember({"truecolor", "256", "auto"}));
   cmd->add_option("--glyph", o->glyph, "halfblock (2 pixels per cell) or space (1 pixel per cell)")
       ->check(CLI::IsMember({"halfblock", "space"}));
-  cmd->add_option("--size", o->size, "Fixed frame size WxH in pixels instead of following the terminal");
+  cmd->add_option("--size", o->size, "Fixed frame size WxH in pixels instead of following the terminal (shown clipped to it)");
   o->common.add_to(*cmd);
   return [o] { return Demo(*o).run(); };
 }

@@ -100,6 +100,11 @@ int run_render(RenderOptions& o) {
   }
   if (!o.size.empty()) parse_size(o.size, width, height);
   RenderSettings settings = o.common.settings(spec ? spec->shading : ShadingMode::Phong);
+  // Lines and points are drawn over the colour alone (no depth, no fragment counts).
+  if (o.view != "color" && settings.primitives != PrimitiveMode::Triangles) {
+    std::fprintf(stderr, "tilerast: warning: --view %s shows what triangles wrote; %s write no depth and count no fragments\n",
+                 o.view.c_str(), settings.primitives == PrimitiveMode::Wireframe ? "wireframe lines" : "points");
+  }
   Renderer renderer(o.common.renderer_config());
   Framebuffer fb(width, height);
   fb.enable_overdraw(o.view == "overdraw");

@@ -25,7 +25,17 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "tilerast: error: %s\n", e.what());
+    // CLI11 reports a first word that is no command as a missing subcommand, without the word.
+    const auto is_command = [&](const char* word) {
+      for (const auto& c : commands)
+        if (c.first->get_name() == word) return true;
+      return false;
+    };
+    if (argc > 1 && argv[1][0] != '-' && argv[1][0] != '\0' && !is_command(argv[1])) {
+      std::fprintf(stderr, "tilerast: error: unknown command '%s' (render, demo, check or info; --help lists them)\n", argv[1]);
+    } else {
+      std::fprintf(stderr, "tilerast: error: %s\n", e.what());
+    }
     return 2;
   }
   try {

@@ -24,7 +24,9 @@ void CommonOptions::add_to(CLI::App& cmd) {
 }
 
 void CommonOptions::add_settings_to(CLI::App& cmd) {
-  cmd.add_option("--primitives", primitives, "triangles, wireframe or points")
+  cmd.add_option("--primitives", primitives,
+                 "triangles, wireframe (the edges alone, over the colour, without a depth test) or points (the "
+                 "triangles, and each visible vertex as a dot over them)")
       ->check(CLI::IsMember({"triangles", "wireframe", "points"}));
   cmd.add_option("--cull", cull, "back, front or none")->check(CLI::IsMember({"back", "front", "none"}));
   cmd.add_flag("--bilinear", bilinear, "Bilinear texture filtering (nearest by default)");

@@ -190,8 +190,9 @@ TEST(Cli, FailedWriteKeepsTheFileThatWasThere) {
 TEST(Cli, UnknownOptionAndBackend) {
   expect_error(run("render --scene spot-console --no-such-option"), "no-such-option");
   expect_error(run("render --scene spot-console --backend bogus"), "bogus");
-  // CLI11 reports an unknown first word as a missing subcommand (it does not echo the word).
-  expect_error(run("no-such-command"), "subcommand");
+  // (CLI11 alone reports an unknown first word as a missing subcommand, without the word.)
+  expect_error(run("no-such-command"), "unknown command 'no-such-command' (render, demo, check or info");
+  expect_error(run(""), "subcommand");
   TempDir dir;
   const Result r = run("render --scene spot-console --backend scalar --out '" + dir.file("s.png") + "'");
   EXPECT_EQ(r.code, 0) << r.out;
@@ -231,6 +232,11 @@ TEST(Cli, DepthAndOverdrawViews) {
   EXPECT_EQ(o.out.rfind("overdraw: ", 0), 0u) << o.out;
   EXPECT_NE(o.out.find("per covered pixel"), std::string::npos) << o.out;
   expect_error(run("render --scene spot-console --view nope --out '" + dir.file("n.png") + "'"), "--view");
+  // Wireframe lines write no depth: the view would be black without a word.
+  const Result wire = run("render --scene spot-console --view depth --primitives wireframe --out '" + depth + "'");
+  EXPECT_EQ(wire.code, 0) << wire.out;
+  EXPECT_NE(wire.out.find("tilerast: warning: --view depth shows what triangles wrote; wireframe lines write no depth"),
+            std::string::npos) << wire.out;
 }
 
 TEST(Cli, FramesPrintsOneTimingLine) {

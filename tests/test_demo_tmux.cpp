@@ -170,6 +170,50 @@ class DemoTmux : public ::testing::Test {
   }
   std::string capture(const std::string& name) { return run_output(tmux_ + " capture-pane -p -e -N -t " + name); }
   std::string demo() const { return "env -u NO_COLOR " + bin_ + " demo"; }
+  void tmux(const std::string& args) { ASSERT_EQ(std::system((tmux_ + " " + args).c_str()), 0) << args; }
+
+  // The PNG the demo dumps (--dump-last-frame), once it is there whole; false after 20 s.
+  bool wait_for_png(const std::string& png, std::vector<uint32_t>& pixels, int& w, int& h) {
+    return wait_until(
+        [&] {
+          if (!exists(png)) return false;
+          try {
+            pixels = read_png_rgba(png, w, h);
+            return true;
+          } catch (const std::exception&) {
+            return false;  // still being written
+          }
+        },
+        20000);
+  }
+
+  // Expects the pane (cols x rows cells) to show the top-left vw x vh pixels of the w-wide frame,
+  // once tmux shows the frame whole (the dump is written after the last frame was handed over).
+  void expect_pane_shows(const std::string& name, int cols, int rows, const std::vector<uint32_t>& frame, int w, int vw,
+                         int vh) {
+    std::string shot, previous;
+    wait_until(
+        [&] {
+          previous = shot;
+          shot = capture(name);
+          return !previous.empty() && shot == previous;
+        },
+        5000);
+    const DecodedCapture d = decode_capture(shot, cols, rows);
+    EXPECT_TRUE(d.error.empty()) << d.error;
+    int mismatches = 0;
+    std::string first;
+    for (int y = 0; y < vh; ++y)
+      for (int x = 0; x < vw; ++x) {
+        const uint32_t want = frame[std::size_t(y) * w + x] & 0xffffffu, got = d.at(x, y);
+        if (want != got && ++mismatches <= 5) {
+          char line[96];
+          std::snprintf(line, sizeof line, " (%d,%d) want %06x got %08x;", x, y, want, got);
+          first += line;
+        }
+      }
+    EXPECT_EQ(mismatches, 0) << "pixels differ:" << first;
+  }
 
   std::string dir_, tmux_, bin_;
   bool started_server_ = false;
@@ -184,18 +228,7 @@ TEST_F(DemoTmux, PresentsTheDumpedFramePixelForPixel) {
                   " --hold --color truecolor --backend scalar 2>" + dir_ + "/err; echo \\$? > " + rc + "; sleep 30");
   int w = 0, h = 0;
   std::vector<uint32_t> expected;
-  ASSERT_TRUE(wait_until(
-      [&] {
-        if (!exists(png)) return false;
-        try {
-          expected = read_png_rgba(png, w, h);
-          return true;
-        } catch (const std::exception&) {
-          return false;  // still being written
-        }
-      },
-      20000))
-      << "no PNG; stderr: " << read_text(dir_ + "/err");
+  ASSERT_TRUE(wait_for_png(png, expected, w, h)) << "no PNG; stderr: " << read_text(dir_ + "/err");
   ASSERT_EQ(w, fw);
   ASSERT_EQ(h, fh);
   // The model must be in the picture, or the comparison would prove little.
@@ -203,36 +236,56 @@ TEST_F(DemoTmux, PresentsTheDumpedFramePixelForPixel) {
   for (uint32_t p : expected) model_pixels += (p & 0xffffffu) != (expected[0] & 0xffffffu);
   EXPECT_GT(model_pixels, fw * fh / 20);
 
-  // The dump is written after the last frame was handed over; wait for tmux to show it all.
-  std::string shot, previous;
-  wait_until(
-      [&] {
-        previous = shot;
-        shot = capture("px");
-        return !previous.empty() && shot == previous;
-      },
-      5000);
-  const DecodedCapture d = decode_capture(shot, cols, rows);
-  EXPECT_TRUE(d.error.empty()) << d.error;
-  int mismatches = 0;
-  std::string first;
-  for (int y = 0; y < fh; ++y)
-    for (int x = 0; x < fw; ++x) {
-      const uint32_t want = expected[std::size_t(y) * fw + x] & 0xffffffu, got = d.at(x, y);
-      if (want != got) {
-        if (++mismatches <= 5) {
-          char line[96];
-          std::snprintf(line, sizeof line, " (%d,%d) want %06x got %08x;", x, y, want, got);
-          first += line;
-        }
-      }
-    }
-  EXPECT_EQ(mismatches, 0) << "pixels differ:" << first;
+  expect_pane_shows("px", cols, rows, expected, fw, fw, fh);
 
   ASSERT_EQ(std::system((tmux_ + " send-keys -t px q").c_str()), 0);
   ASSERT_TRUE(wait_until([&] { return exists(rc) && !trim(read_text(rc)).empty(); }, 5000)) << "demo did not quit on q";
   EXPECT_EQ(trim(read_text(rc)), "0") << read_text(dir_ + "/err");
   EXPECT_NE(read_text(dir_ + "/err").find("30 frames"), std::string::npos) << read_text(dir_ + "/err");
+}
+
+// A --size larger than the pane is shown clipped to it (its rows had wrapped and scrambled the
+// picture), and with stdin not a terminal the keys come from the pane's terminal (q had done
+// nothing, and the terminal's answers were echoed into the picture).
+TEST_F(DemoTmux, ClipsAFrameLargerThanThePaneAndReadsKeysWithoutStdin) {
+  if (!have_tmux()) GTEST_SKIP() << "tmux is not on PATH";
+  const int cols = 40, rows = 11;
+  const std::string png = dir_ + "/last.png", rc = dir_ + "/rc";
+  new_session("clip", cols, rows,
+              demo() + " --frames 10 --hud off --size 80x40 --fps 0 --dump-last-frame " + png +
+                  " --hold --color truecolor --backend scalar < /dev/null 2>" + dir_ + "/err; echo \\$? > " + rc + "; sleep 30");
+  int w = 0, h = 0;
+  std::vector<uint32_t> frame;
+  ASSERT_TRUE(wait_for_png(png, frame, w, h)) << "no PNG; stderr: " << read_text(dir_ + "/err");
+  ASSERT_EQ(w, 80);  // the frame asked for, whole
+  ASSERT_EQ(h, 40);
+  expect_pane_shows("clip", cols, rows, frame, w, cols, 2 * rows);
+  tmux("send-keys -t clip q");
+  ASSERT_TRUE(wait_until([&] { return exists(rc) && !trim(read_text(rc)).empty(); }, 5000)) << "demo did not quit on q";
+  EXPECT_EQ(trim(read_text(rc)), "0") << read_text(dir_ + "/err");
+}
+
+// A resize while the demo is stopped (Ctrl-Z) goes to the shell; after fg the demo lays its frames
+// out for the new size (it had gone on drawing rows of the old width, each one wrapping).
+TEST_F(DemoTmux, LaysOutAgainAfterAResizeWhileStopped) {
+  if (!have_tmux()) GTEST_SKIP() << "tmux is not on PATH";
+  const std::string png = dir_ + "/last.png";
+  new_session("stop", 60, 20, "sh");
+  tmux("send-keys -t stop '" + demo() + " --frames 60 --hud off --fps 30 --dump-last-frame " + png +
+       " --hold --color truecolor --backend scalar 2>" + dir_ + "/err' Enter");
+  ASSERT_TRUE(wait_until([&] { return pane_format("stop", "#{alternate_on}") == "1"; }, 10000)) << "demo never took the screen";
+  tmux("send-keys -t stop C-z");
+  ASSERT_TRUE(wait_until([&] { return pane_format("stop", "#{alternate_on}") == "0"; }, 5000)) << "demo did not stop";
+  ASSERT_FALSE(exists(png)) << "the demo ended before it was stopped";
+  tmux("resize-window -t stop -x 30 -y 10");
+  tmux("send-keys -t stop fg Enter");
+  int w = 0, h = 0;
+  std::vector<uint32_t> frame;
+  ASSERT_TRUE(wait_for_png(png, frame, w, h)) << "no PNG; stderr: " << read_text(dir_ + "/err");
+  EXPECT_EQ(w, 30);
+  EXPECT_EQ(h, 20);
+  if (w == 30 && h == 20) expect_pane_shows("stop", 30, 10, frame, w, w, h);
+  tmux("send-keys -t stop q");
 }
 
 TEST_F(DemoTmux, RestoresTheTerminalOnExitAndSignals) {
@@ -298,6 +351,16 @@ TEST(DemoTmuxNoTerminal, RefusesOrWritesUntilTheReaderLeaves) {
   EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << "status " << st << " (124: timed out)";
   EXPECT_EQ(read_text(d + "/head").size(), 100u);
   EXPECT_EQ(trim(read_text(d + "/rc2")), "0") << read_text(d + "/err2");
+
+  // --dump-last-frame writes the frame asked for, without the HUD's row (it had been 8 x 10).
+  const std::string dumped = d + "/last.png";
+  const int dump = std::system(("env -u NO_COLOR TERM=xterm-256color " + bin + " demo --frames 2 --size 8x8 --hud on --dump-last-frame " +
+                                dumped + " > /dev/null 2>" + d + "/err3").c_str());
+  EXPECT_TRUE(WIFEXITED(dump) && WEXITSTATUS(dump) == 0) << read_text(d + "/err3");
+  int w = 0, h = 0;
+  EXPECT_NO_THROW(read_png_rgba(dumped, w, h));
+  EXPECT_EQ(w, 8);
+  EXPECT_EQ(h, 8);
   std::system(("rm -rf '" + d + "'").c_str());
 }
 
