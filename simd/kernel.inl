@@ -540,19 +540,16 @@ static inline vd ceil_quotient(vd n, vd d) { return vd_ceil(vd_div(n, d)); }
 
 static inline __attribute__((always_inline)) void row_spans(const ScreenTriangle& t, const TileBox& box,
                                                             RowSpans& spans) {
-  // The vertex order and sides of scanline_walk_start: v0 is the top; mid and bot by (y, x).
-  const bool swap = (t.y[2] < t.y[1]) || (t.y[2] == t.y[1] && t.x[2] < t.x[1]);
-  const int mid = swap ? 2 : 1, bot = swap ? 1 : 2;
-  const int64_t xt = t.x[0], yt = t.y[0], xm = t.x[mid], ym = t.y[mid], xb = t.x[bot], yb = t.y[bot];
-  const bool mid_left = (xb - xt) * (ym - yt) - (xm - xt) * (yb - yt) > 0;
+  const TriangleSides sides = triangle_sides(t);  // as the scanline walk's
+  const int64_t xt = t.x[0], yt = t.y[0], xm = t.x[sides.mid], ym = t.y[sides.mid], xb = t.x[sides.bot], yb = t.y[sides.bot];
   const EdgeTerms lng = edge_terms(xt, yt, xb, yb, box.y_begin);
   const EdgeTerms upper = edge_terms(xt, yt, xm, ym, box.y_begin);
   const EdgeTerms lower = edge_terms(xm, ym, xb, yb, box.y_begin);
   // Rows before mid_row take the upper short edge, the rest the lower one.
-  const vd mid_i = vd_set1(static_cast<double>(first_centre_at_or_after(ym) - box.y_begin));
+  const vd mid_i = vd_set1(static_cast<double>(sides.mid_row - box.y_begin));
   const vd lo = vd_set1(box.x_lo), hi = vd_set1(box.x_hi);
-  int32_t* const long_out = mid_left ? spans.end : spans.begin;
-  int32_t* const short_out = mid_left ? spans.begin : spans.end;
+  int32_t* const long_out = sides.mid_left ? spans.end : spans.begin;
+  int32_t* const short_out = sides.mid_left ? spans.begin : spans.end;
   const int rows = box.y_end - box.y_begin;
   vd i = vd_lanes();
   for (int r = 0; r < rows; r += kDLanes, i = vd_add(i, vd_set1(kDLanes))) {

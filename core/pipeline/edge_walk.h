@@ -70,16 +70,35 @@ static inline __attribute__((always_inline)) int32_t triangle_first_row(const Sc
   return first_centre_at_or_after(t.y[0]);  // v0 is the topmost vertex
 }
 
+// Which vertex is the middle one and which the bottom one, which side the short edges bound, and
+// the first row of the lower short edge: the walk's frame, shared with the SIMD backends' spans
+// (simd/kernel.inl, row_spans).
+struct TriangleSides {
+  int32_t mid, bot;
+  bool mid_left;
+  int32_t mid_row;
+};
+static inline __attribute__((always_inline)) TriangleSides triangle_sides(const ScreenTriangle& t) {
+  // v0 is the minimum (y, x) already; order v1, v2.
+  const bool swap = (t.y[2] < t.y[1]) || (t.y[2] == t.y[1] && t.x[2] < t.x[1]);
+  TriangleSides s;
+  s.mid = swap ? 2 : 1;
+  s.bot = swap ? 1 : 2;
+  const int64_t xt = t.x[0], yt = t.y[0], xm = t.x[s.mid], ym = t.y[s.mid], xb = t.x[s.bot], yb = t.y[s.bot];
+  s.mid_left = (xb - xt) * (ym - yt) - (xm - xt) * (yb - yt) > 0;
+  s.mid_row = first_centre_at_or_after(ym);
+  return s;
+}
+
 // The walk of t standing on `row`. (Returned by value: callers keep it in registers.)
 static inline __attribute__((always_inline)) ScanlineWalk scanline_walk_start(const ScreenTriangle& t, int32_t row) {
   ScanlineWalk w{};
-  // v0 is the minimum (y, x) already; order v1, v2.
-  const bool swap = (t.y[2] < t.y[1]) || (t.y[2] == t.y[1] && t.x[2] < t.x[1]);
-  w.mid = swap ? 2 : 1;
-  w.bot = swap ? 1 : 2;
-  const int64_t xt = t.x[0], yt = t.y[0], xm = t.x[w.mid], ym = t.y[w.mid], xb = t.x[w.bot], yb = t.y[w.bot];
-  w.mid_left = (xb - xt) * (ym - yt) - (xm - xt) * (yb - yt) > 0;
-  w.mid_row = first_centre_at_or_after(ym);
+  const TriangleSides sides = triangle_sides(t);
+  w.mid = sides.mid;
+  w.bot = sides.bot;
+  w.mid_left = sides.mid_left;
+  w.mid_row = sides.mid_row;
+  const int64_t ym = t.y[w.mid], yb = t.y[w.bot];
   w.row = row;
   edge_dda_init(w.lng, t.x[0], t.y[0], t.x[w.bot], t.y[w.bot], row);
   if (row < w.mid_row) {
