@@ -70,25 +70,7 @@ static inline void store_f(float* p, vf a) { _mm512_store_ps(p, a); }
 static inline vi load_i(const uint32_t* p) { return _mm512_load_si512(p); }
 static inline void store_i(uint32_t* p, vi a) { _mm512_store_si512(p, a); }
 
-// Doubles, for the rows' spans by exact division (kernel.inl, row_spans): kDLanes rows at a time,
-// four as with AVX2. Eight in a zmm register were slower than the scanline walk on large unlit
-// triangles (Fillrate/avx512 px:250 +2.8%, px:500 +3.5%; four: +1.3%, -1.7%), the division taking
-// twice as long for twice the rows, and a 500-pixel triangle having about 22 rows in a tile.
-inline constexpr int kDLanes = 4;
-using vd = __m256d;
-static inline vd vd_set1(double a) { return _mm256_set1_pd(a); }
-static inline vd vd_lanes() { return _mm256_setr_pd(0.0, 1.0, 2.0, 3.0); }
-static inline vd vd_add(vd a, vd b) { return _mm256_add_pd(a, b); }
-static inline vd vd_mul(vd a, vd b) { return _mm256_mul_pd(a, b); }
-static inline vd vd_sub(vd a, vd b) { return _mm256_sub_pd(a, b); }
-static inline vd vd_div(vd a, vd b) { return _mm256_div_pd(a, b); }
-static inline vd vd_ceil(vd a) { return _mm256_ceil_pd(a); }
-static inline vd vd_min(vd a, vd b) { return _mm256_min_pd(a, b); }
-static inline vd vd_max(vd a, vd b) { return _mm256_max_pd(a, b); }
-// a < b ? x : y, lane by lane.
-static inline vd vd_select_lt(vd a, vd b, vd x, vd y) { return _mm256_mask_blend_pd(_mm256_cmp_pd_mask(a, b, _CMP_LT_OQ), y, x); }
-// The lanes (whole numbers within int32) stored as kDLanes int32.
-static inline void store_vd_i32(int32_t* p, vd a) { _mm_storeu_si128(reinterpret_cast<__m128i*>(p), _mm256_cvtpd_epi32(a)); }
+#include "isa_doubles4.inl"  // vd, kDLanes = 4, as with AVX2
 
 // Non-temporal stores: for tiles that only get cleared, no read-for-ownership of the lines.
 static inline void stream_i(uint32_t* p, vi a) { _mm512_stream_si512(reinterpret_cast<__m512i*>(p), a); }

@@ -83,7 +83,6 @@ static inline vd vd_set1(double a) { return _mm_set1_pd(a); }
 static inline vd vd_lanes() { return _mm_setr_pd(0.0, 1.0); }
 static inline vd vd_add(vd a, vd b) { return _mm_add_pd(a, b); }
 static inline vd vd_mul(vd a, vd b) { return _mm_mul_pd(a, b); }
-static inline vd vd_sub(vd a, vd b) { return _mm_sub_pd(a, b); }
 static inline vd vd_div(vd a, vd b) { return _mm_div_pd(a, b); }
 static inline vd vd_ceil(vd a) { return _mm_round_pd(a, _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC); }
 static inline vd vd_min(vd a, vd b) { return _mm_min_pd(a, b); }
