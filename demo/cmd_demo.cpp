@@ -185,6 +185,15 @@ class Demo {
   ImageView on_screen(const ImageView& view) const;
   void hold_last_frame();
   void wait_for_answers();  // before the terminal is given back: the answers still on their way
+  // The status requests and their answers, counted for the flow control and for Ctrl-Z.
+  void request_sent(Clock::time_point t) {
+    flow_.sent(t);
+    Terminal::note_status_request_sent();
+  }
+  void request_withdrawn() {
+    flow_.withdraw();
+    Terminal::note_status_request_withdrawn();
+  }
   void answer_read() {
     flow_.answered(Clock::now());
     Terminal::note_status_answer_read();
@@ -440,17 +449,18 @@ void Demo::present_loop() {
 // A frame that must be delivered (the last one) is retried while the terminal is too busy to take it.
 void Demo::present(const ImageView& view, bool must_deliver) {
   const auto t0 = Clock::now();
+  // The status request that ends the frame is counted before the write (TerminalFlow::sent), and
+  // taken back if the frame did not go: only a frame written or queued, not empty, ends with one.
+  const bool requests = presenter_->options().status_requests;
+  if (requests) request_sent(t0);
   PresentResult r = presenter_->present(view, kOutFd);
   while (must_deliver && r == PresentResult::Dropped && !quit_signalled()) {
     pollfd pfd{kOutFd, POLLOUT, 0};
     ::poll(&pfd, 1, 100);
     r = presenter_->present(view, kOutFd);
   }
-  // A frame written or queued, not empty, ended with a status request.
-  if ((r == PresentResult::Sent || r == PresentResult::Pending) && presenter_->last_stats().bytes_emitted > 0 &&
-      presenter_->options().status_requests) {
-    flow_.sent(Clock::now());
-    Terminal::note_status_request_sent();
+  if (requests && !((r == PresentResult::Sent || r == PresentResult::Pending) && presenter_->last_stats().bytes_emitted > 0)) {
+    request_withdrawn();
   }
   while (must_deliver && r == PresentResult::Pending && !quit_signalled() && !presenter_->flush(kOutFd, 100)) {
   }
@@ -657,6 +667,9 @@ int Demo::run() {
     error = e.what();
   }
   stop_presenting();  // (on either path: waits for the frame in flight before the terminal is restored)
+  // The tail of a frame still queued (its write would have blocked) ends with a status request:
+  // it goes now, 200 ms at most, or its answer is not waited for.
+  if (term_ && presenter_->has_pending() && !presenter_->flush(kOutFd, 200)) request_withdrawn();
   wait_for_answers();
   const bool signalled = quit_signalled();
   if (term_) term_->restore();

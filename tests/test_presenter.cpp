@@ -813,6 +813,34 @@ TEST(Terminal, EntersRawModeReadsKeysAndRestores) {
   EXPECT_NE(out.find("\x1b[?25h"), std::string::npos);
 }
 
+// A burst of input larger than one call's events (a paste, or keys bunched up over a slow link) is
+// returned over several calls, nothing dropped: the events past 128 of a read had been lost, the
+// terminal's status answers among them.
+TEST(Terminal, ABurstOfInputLosesNoEvent) {
+  Pty pty;
+  ASSERT_GE(pty.slave, 0);
+  Terminal term({.in_fd = pty.slave, .out_fd = pty.slave});
+  pty.read_master();
+  std::string burst;
+  for (int i = 0; i < 3000; ++i) burst += (i % 700 == 699) ? "\x1b[0n" : "n";
+  ASSERT_EQ(::write(pty.master, burst.data(), burst.size()), static_cast<ssize_t>(burst.size()));
+  int keys = 0, answers = 0, calls = 0;
+  for (int idle = 0; idle < 20 && keys + answers < 3000; ++calls) {
+    pollfd pfd{pty.slave, POLLIN, 0};
+    ::poll(&pfd, 1, 50);
+    const auto ev = term.poll_input();
+    idle = ev.empty() ? idle + 1 : 0;
+    EXPECT_LE(ev.size(), std::size_t(InputDecoder::kMaxEvents));
+    for (const InputEvent& e : ev) {
+      keys += e.key == Key::Char && e.ch == 'n';
+      answers += e.key == Key::StatusReport;
+    }
+  }
+  EXPECT_EQ(keys, 3000 - 4);
+  EXPECT_EQ(answers, 4);
+  EXPECT_GT(calls, 2);
+}
+
 // Runs body in a child that owns a Terminal on the pty; returns the wait status.
 template <class Body>
 int in_child(Pty& pty, Body body, bool expect_stop = false) {

@@ -90,5 +90,27 @@ TEST(TerminalFlow, WritesOffUnansweredFramesAfterAStall) {
   EXPECT_EQ(f.min_round_trip(), 1ms);
 }
 
+// A request counted before its frame's write and taken back when the frame did not go (dropped,
+// empty, or its tail never written) is not waited for; the answers to the others still match
+// them oldest first.
+TEST(TerminalFlow, AWithdrawnRequestIsNotWaitedFor) {
+  const Clock::time_point t0{};
+  TerminalFlow f;
+  f.sent(t0);
+  f.answered(t0 + 2ms);
+  f.sent(t0 + 16ms);  // goes
+  f.sent(t0 + 32ms);  // dropped
+  f.withdraw();
+  EXPECT_EQ(f.unanswered(), 1);
+  f.answered(t0 + 20ms);  // the frame of 16 ms: a round trip of 4 ms
+  EXPECT_EQ(f.unanswered(), 0);
+  EXPECT_EQ(f.min_round_trip(), 2ms);
+  f.withdraw();  // nothing left to take back
+  EXPECT_EQ(f.unanswered(), 0);
+  f.sent(t0 + 48ms);
+  f.answered(t0 + 49ms);
+  EXPECT_EQ(f.min_round_trip(), 1ms);
+}
+
 }  // namespace
 }  // namespace tr

@@ -8,6 +8,7 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstdlib>
@@ -157,7 +158,7 @@ int InputDecoder::decode(const char* data, std::size_t n, InputEvent* out, int m
         while (k < carry_len_) k += decode_one(carry_ + k, carry_len_ - k, true, out, count, max);
         carry_len_ = 0;
       }
-    } else if (carry_len_ == sizeof(carry_)) {
+    } else if (carry_len_ == kMaxCarry) {
       carry_len_ = 0;
     }
   }
@@ -165,7 +166,7 @@ int InputDecoder::decode(const char* data, std::size_t n, InputEvent* out, int m
     const std::size_t used = decode_one(data + pos, n - pos, true, out, count, max);
     if (used == 0) {
       const std::size_t rest = n - pos;
-      if (rest < sizeof(carry_)) {
+      if (rest < kMaxCarry) {
         std::memcpy(carry_, data + pos, rest);
         carry_len_ = rest;
       }
@@ -404,6 +405,7 @@ void copy_into(char* dst, std::size_t cap, std::size_t& len, const std::string& 
 bool Terminal::is_terminal(int fd) { return ::isatty(fd) == 1; }
 
 void Terminal::note_status_request_sent() { g_state.unanswered.fetch_add(1); }
+void Terminal::note_status_request_withdrawn() { count_answer(); }
 void Terminal::note_status_answer_read() {
   g_state.answering = 1;
   count_answer();
@@ -505,10 +507,16 @@ void Terminal::restore() {
 std::span<const InputEvent> Terminal::poll_input() {
   int count = 0;
   char buf[512];
-  while (count < InputDecoder::kMaxEvents) {
+  for (;;) {
+    // A read is taken only as large as its events are sure to fit (a byte makes at most one, and a
+    // broken sequence carried from the read before at most one a byte): what does not fit waits in
+    // the terminal's queue for the next call. (Reads of 512 bytes into 128 events had dropped the
+    // events past 128, the status answers among them: the demo then waited a second for each.)
+    const int room = InputDecoder::kMaxEvents - count - static_cast<int>(InputDecoder::kMaxCarry);
+    if (room <= 0) break;
     pollfd pfd{options_.in_fd, POLLIN, 0};
     if (::poll(&pfd, 1, 0) <= 0 || !(pfd.revents & POLLIN)) break;
-    const ssize_t n = ::read(options_.in_fd, buf, sizeof(buf));
+    const ssize_t n = ::read(options_.in_fd, buf, std::min(sizeof(buf), static_cast<std::size_t>(room)));
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) break;
     count += decoder_.decode(buf, std::size_t(n), events_ + count, InputDecoder::kMaxEvents - count);

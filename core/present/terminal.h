@@ -61,7 +61,8 @@ struct InputEvent {
 // sequences are skipped whole.
 class InputDecoder {
  public:
-  static constexpr int kMaxEvents = 128;
+  static constexpr int kMaxEvents = 1024;  // what Terminal::poll_input returns at most a call
+  static constexpr std::size_t kMaxCarry = 64;  // bytes of a sequence cut off by the end of a read
   // Decodes the bytes of one read(). A sequence cut off at the end of the read is kept and
   // completed by the next call, except a lone ESC, which is the Escape key. Returns the number
   // of events stored in out (at most max; further events of this read are lost).
@@ -70,7 +71,7 @@ class InputDecoder {
  private:
   // Decodes one complete item at data[0..n); returns the bytes used, 0 if it is incomplete.
   std::size_t decode_one(const char* data, std::size_t n, bool end_of_read, InputEvent* out, int& count, int max);
-  char carry_[64];
+  char carry_[kMaxCarry];
   std::size_t carry_len_ = 0;
   bool dragging_ = false;
   int drag_col_ = 0, drag_row_ = 0;
@@ -118,6 +119,7 @@ class Terminal {
   // (a second at most) before it gives the terminal back, or they would be typed into the shell.
   // Lock-free, from any thread; SIGCONT forgets what was not answered before the stop.
   static void note_status_request_sent();
+  static void note_status_request_withdrawn();  // counted, and then not written after all
   static void note_status_answer_read();
 
   // Flags set by signals; each call consumes the flag.

@@ -14,6 +14,11 @@ void TerminalFlow::sent(Clock::time_point t) {
   ++count_;
 }
 
+void TerminalFlow::withdraw() {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  if (count_ > 0) --count_;  // the newest (zero: written off after a stall meanwhile)
+}
+
 void TerminalFlow::answered(Clock::time_point t) {
   const std::lock_guard<std::mutex> lock(mutex_);
   if (count_ == 0) return;  // (written off after a stall, or an answer to someone else's request)

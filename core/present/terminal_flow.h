@@ -22,8 +22,13 @@ class TerminalFlow {
   static constexpr auto kStall = std::chrono::seconds(1);
   static constexpr int kCapacity = 64;  // requests remembered; beyond, the oldest are forgotten
 
-  // A frame ending with a status request was handed to the terminal (from any thread).
+  // A frame ending with a status request is about to be written (from any thread). Counted before
+  // the write: the terminal may answer before write() returns, and an answer read before its
+  // request was counted was taken for nobody's (the demo then waited a second for it at the end).
   void sent(Clock::time_point t);
+  // The frame just counted by sent() was not written after all (dropped, empty, or its tail never
+  // went): its request is taken back.
+  void withdraw();
   // The terminal answered the oldest request still unanswered (ignored when none is).
   void answered(Clock::time_point t);
   // Whether another frame may be sent at `now`, frames being meant every `period` (zero: as fast as
