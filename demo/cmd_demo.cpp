@@ -572,9 +572,12 @@ int Demo::run() {
   }
 
   // Paths on the command line are relative to the working directory; a name that is no file there
-  // is tried in the assets directory (SceneBuilder::model_file), as the default models are.
+  // is tried in the assets directory (SceneBuilder::model_file). The default models are the
+  // assets directory's, by their full paths (as names, a cow.obj in the working directory had been
+  // shown instead of the bundled one, and a missing asset's error had named the working directory).
   models_ = o_.models;
-  if (models_.empty()) models_.assign(std::begin(kDefaultModels), std::end(kDefaultModels));
+  if (models_.empty())
+    for (const char* name : kDefaultModels) models_.push_back(builder_.asset_dir() + "/" + name);
   // Every model loads before the screen is taken: a bad one is a one-line error here (switching to
   // it with n had ended the demo mid-run), and each one's warnings are printed (only the first
   // model's had been). The five assets take about 0.1 s.
@@ -692,7 +695,7 @@ Command add_demo_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("demo", "Show models turning in the terminal (keys: arrows/WASD orbit, +/- zoom, "
                                              "n/p model, m shading, o projection, b backend, t threads, h HUD, "
                                              "space pause, q quit)");
-  cmd->add_option("models", o->models, "OBJ files to show (default: every model in the assets directory)");
+  cmd->add_option("models", o->models, "OBJ files to show (default: the five models of the assets directory: spot, cow, bunny, suzanne, teapot)");
   cmd->add_option("--fps", o->fps, "Frame rate cap (0 = as fast as the terminal takes frames)")->check(CLI::Range(0, 1000));
   cmd->add_option("--frames", o->frames, "Quit after N frames and print statistics to stderr")->check(CLI::Range(1, 100000000));
   cmd->add_option("--hud", o->hud, "Status line on the top row: on or off")->check(CLI::IsMember({"on", "off"}));

@@ -269,6 +269,22 @@ TEST(Cli, ModelPathsAreRelativeToTheWorkingDirectory) {
   expect_error(missing, fs::path(dir.file("nothing.obj")).lexically_normal().string() + ": file not found");
 }
 
+// The demo's default models are the assets directory's own: a cow.obj in the working directory had
+// been shown (here, a broken one would have been an error), and a missing asset's error had named
+// the working directory.
+TEST(Cli, DemoDefaultModelsComeFromTheAssets) {
+  TempDir dir;
+  dir.write("cow.obj", "v 0 0 0\nf 1 2 3\n");
+  // (In a subshell, so that its stderr is captured while the frames go to /dev/null.)
+  auto demo = [&](const std::string& env) {
+    return shell("(" + env + " env -u NO_COLOR TERM=xterm-256color '" + TILERAST_BINARY + "' demo --frames 1 --size 16x16 > /dev/null)");
+  };
+  const Result ok = demo("cd '" + dir.file("") + "' &&");
+  EXPECT_EQ(ok.code, 0) << ok.out;
+  const std::string none = dir.file("no-assets");
+  expect_error(demo("TILERAST_ASSETS='" + none + "'"), none + "/spot/spot.obj: file not found");
+}
+
 // A model whose material names a missing texture renders with its Kd colour and a warning line.
 TEST(Cli, MissingTextureIsAWarningInBothRenderModes) {
   TempDir dir;
