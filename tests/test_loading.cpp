@@ -397,6 +397,9 @@ TEST(BadInput, MalformedCoordinates) {
   expect_load_error(d.write("letters.obj", "v a b c\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"), "malformed coordinate 'a' (line 1)");
   expect_load_error(d.write("comma.obj", "v 0 0 0\nv 0,5 0 0\nv 0 1 0\nf 1 2 3\n"), "malformed coordinate '0,5' (line 2)");
   expect_load_error(d.write("vt.obj", std::string(kTriangle) + "vt 0.5x 0\nf 1/1 2/1 3/1\n"), "malformed coordinate");
+  // A comment after a face (tinyobjloader alone refuses the line).
+  const Model commented = load_obj(d.write("fc.obj", std::string(kTriangle) + "f 1 2 3 # the one face\n# done\n"));
+  EXPECT_EQ(commented.mesh.triangle_count(), 1u);
   // Signs, exponents, CRLF line endings, comments and a UTF-8 byte order mark are all fine.
   const Model m = load_obj(d.write("ok.obj", "\xEF\xBB\xBFv 0 0 0\r\nv +1e0 -0 0 # x\r\nv 0 1.0E+0 .0\r\nf 1 2 3\r\n"));
   EXPECT_EQ(m.mesh.triangle_count(), 1u);

@@ -186,6 +186,16 @@ PreScan prescan(const std::string& text, const std::string& path) {
   return scan;
 }
 
+// A comment (from '#' to the end of its line) made blanks, the line breaks kept: tinyobjloader
+// refuses "f 1 2 3 # note" ("Failed parse `f' line"), though it skips comments on other lines.
+void blank_comments(std::string& text) {
+  for (std::size_t p = text.find('#'); p != std::string::npos; p = text.find('#', p)) {
+    const std::size_t end = std::min(text.find('\n', p), text.size());
+    std::fill(text.begin() + static_cast<std::ptrdiff_t>(p), text.begin() + static_cast<std::ptrdiff_t>(end), ' ');
+    p = end;
+  }
+}
+
 // MTL files relative to the OBJ, refused unless they are regular files (tinyobjloader would open
 // a FIFO or a device and block or read forever) and of a sane size.
 class MtlReader : public tinyobj::MaterialReader {
@@ -278,6 +288,7 @@ Model load_obj(const std::string& path, LoadWarnings* warnings) {
   if (text.size() >= 3 && text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);
   const PreScan scan = prescan(text, path);
   if (scan.face_lines > kMaxTriangles) fail(path, "more than 50 million faces");
+  blank_comments(text);
 
   fs::path obj_dir = fs::path(path).parent_path();
   if (obj_dir.empty()) obj_dir = ".";
