@@ -448,6 +448,22 @@ TEST(Loading, CornersMergeAndMissingNormalsAreComputed) {
   EXPECT_EQ(m.materials.size(), 1u);
 }
 
+// Normals the file gives are kept where some faces have none: those faces' vertices get computed
+// ones, and only they (one face without normals had made every normal a computed one).
+TEST(Loading, FileNormalsAreKeptWhereOtherFacesHaveNone) {
+  TempDir d;
+  const Model m = load_obj(d.write("mixed.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nv 3 0 0\nv 2 1 0\nvn 2 0 0\n"
+                                                "f 1//1 2//1 3//1\nf 4 5 6\n"));
+  ASSERT_EQ(m.mesh.vertex_count(), 6u);
+  int kept = 0, computed = 0;
+  for (const glm::vec3& n : m.mesh.normals) {
+    kept += n == glm::vec3(1, 0, 0);  // the file's, normalized
+    computed += n == glm::vec3(0, 0, 1);
+  }
+  EXPECT_EQ(kept, 3);
+  EXPECT_EQ(computed, 3);
+}
+
 const std::string kTexturedQuad =
     "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl red\nf 1/1 2/2 3/3\n";
 

@@ -31,7 +31,7 @@ PositionKey key_of(const glm::vec3& p) {
 
 }  // namespace
 
-void compute_vertex_normals(Mesh& mesh) {
+void compute_vertex_normals(Mesh& mesh, const std::vector<bool>* only) {
   const std::size_t n = mesh.positions.size();
   // Group vertices by exact position, so that UV or material seams do not show as shading seams.
   std::vector<uint32_t> group(n);
@@ -57,6 +57,7 @@ void compute_vertex_normals(Mesh& mesh) {
 
   mesh.normals.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
+    if (only && !(*only)[i]) continue;
     const glm::dvec3 s = sum[group[i]];
     const double len = std::sqrt(s.x * s.x + s.y * s.y + s.z * s.z);
     mesh.normals[i] = (len > 0.0 && std::isfinite(len)) ? glm::vec3(s / len) : glm::vec3(0.0f, 1.0f, 0.0f);

@@ -21,6 +21,7 @@ struct Mesh {
 
 // Area-weighted vertex normals: each triangle adds its (unnormalized) cross product to its three
 // vertices' positions; vertices that share a position share the sum. Degenerate sums get +Y.
-void compute_vertex_normals(Mesh& mesh);
+// With `only`, just the vertices it marks get them (the others keep their normals).
+void compute_vertex_normals(Mesh& mesh, const std::vector<bool>* only = nullptr);
 
 }  // namespace tr

@@ -368,7 +368,10 @@ Model load_obj(const std::string& path, LoadWarnings* warnings) {
   mesh.triangle_material.reserve(triangles);
   std::unordered_map<CornerKey, uint32_t, CornerKeyHash> corners;
   corners.reserve(std::min<std::size_t>(3 * triangles, nv * 2 + 16));
-  bool recompute_normals = false, bad_normals = false;
+  // Vertices without a usable normal in the file (none given, zero or not finite) get computed ones;
+  // the others keep theirs. (One face without normals had made every normal a computed one.)
+  std::vector<bool> computed_normal;
+  bool bad_normals = false;
   std::size_t bad_uvs = 0;
 
   for (const auto& shape : shapes) {
@@ -399,15 +402,15 @@ Model load_obj(const std::string& path, LoadWarnings* warnings) {
           const float* p = &attrib.vertices[3 * static_cast<std::size_t>(ix.vertex_index)];
           mesh.positions.emplace_back(p[0], p[1], p[2]);
           glm::vec3 n(0.0f);
+          bool compute = true;
           if (ix.normal_index >= 0) {
             const float* q = &attrib.normals[3 * static_cast<std::size_t>(ix.normal_index)];
             n = glm::vec3(q[0], q[1], q[2]);
             if (!finite3(q)) bad_normals = true;
-            if (!(glm::dot(n, n) > 0.0f) || !std::isfinite(glm::dot(n, n))) recompute_normals = true;
-          } else {
-            recompute_normals = true;
+            compute = !(glm::dot(n, n) > 0.0f) || !std::isfinite(glm::dot(n, n));
           }
-          mesh.normals.push_back(n);
+          mesh.normals.push_back(compute ? n : glm::normalize(n));
+          computed_normal.push_back(compute);
           glm::vec2 uv(0.0f);
           if (ix.texcoord_index >= 0) {
             const float* q = &attrib.texcoords[2 * static_cast<std::size_t>(ix.texcoord_index)];
@@ -424,12 +427,10 @@ Model load_obj(const std::string& path, LoadWarnings* warnings) {
     }
   }
 
-  if (bad_normals) warn.add(path + ": some normals are not finite; all normals recomputed");
+  if (bad_normals) warn.add(path + ": some normals are not finite; those vertices get normals computed from the faces");
   if (bad_uvs > 0) warn.add(path + ": " + std::to_string(bad_uvs) + " texture coordinates are not finite; replaced by (0, 0)");
-  if (recompute_normals) {
-    compute_vertex_normals(mesh);
-  } else {
-    for (glm::vec3& n : mesh.normals) n = glm::normalize(n);
+  if (std::find(computed_normal.begin(), computed_normal.end(), true) != computed_normal.end()) {
+    compute_vertex_normals(mesh, &computed_normal);
   }
   if (model.materials.empty()) model.materials.push_back(Material{});
   model.update_bounds();
