@@ -14,7 +14,7 @@ target_compile_features(tilerast_core PUBLIC cxx_std_20)
 # tilerast_options (warnings, the floating-point contract) for this project's own targets only.
 target_link_libraries(tilerast_core
   PUBLIC $<BUILD_INTERFACE:tilerast_options> glm::glm TBB::tbb
-  PRIVATE tinyobjloader::tinyobjloader PkgConfig::STB Threads::Threads)
+  PRIVATE tinyobjloader::tinyobjloader_double PkgConfig::STB Threads::Threads)
 # The GLM settings change its types, so whoever includes the headers must have them too.
 target_compile_definitions(tilerast_core PUBLIC GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL
   PRIVATE TILERAST_ASSET_DIR="${TILERAST_ASSET_DIR}")

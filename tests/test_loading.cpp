@@ -464,6 +464,27 @@ TEST(Loading, FileNormalsAreKeptWhereOtherFacesHaveNone) {
   EXPECT_EQ(computed, 3);
 }
 
+// A model far from the origin for its size keeps the precision of its coordinates: they are read
+// as doubles and become floats about an origin next to the model (Model::origin). As floats read
+// from the file, 4,000,000.001 and 4,000,000.002 were the same number.
+TEST(Loading, AModelFarFromTheOriginKeepsItsPrecision) {
+  TempDir d;
+  const Model m = load_obj(d.write("far.obj", "v 4000000.001 -300000 7\nv 4000000.003 -300000 7\nv 4000000.001 -299999.998 7\n"
+                                              "f 1 2 3\n"));
+  EXPECT_DOUBLE_EQ(m.origin.x, 4000000.002);
+  EXPECT_DOUBLE_EQ(m.origin.y, -299999.999);
+  ASSERT_EQ(m.mesh.vertex_count(), 3u);
+  const glm::vec3 a = m.mesh.positions[0], b = m.mesh.positions[1], c = m.mesh.positions[2];
+  EXPECT_NEAR(b.x - a.x, 0.002f, 1e-6f);
+  EXPECT_NEAR(c.y - a.y, 0.002f, 1e-6f);
+  // Near the origin the positions are the file's numbers, as floats.
+  const Model near = load_obj(d.write("near.obj", std::string(kTriangle) + "f 1 2 3\n"));
+  EXPECT_EQ(near.origin, glm::dvec3(0.0));
+  EXPECT_EQ(near.mesh.positions[1], glm::vec3(1, 0, 0));
+  // Past float's range: refused (as doubles they are finite).
+  expect_load_error(d.write("huge.obj", "v 0 0 0\nv 1e39 0 0\nv 0 1 0\nf 1 2 3\n"), "vertex 2 is beyond the range of floats");
+}
+
 const std::string kTexturedQuad =
     "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl red\nf 1/1 2/2 3/3\n";
 

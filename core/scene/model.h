@@ -29,6 +29,10 @@ struct Model {
   std::vector<Material> materials;  // at least one
   glm::vec3 bbox_min{0.0f}, bbox_max{0.0f};
   BoundingSphere bounds;  // model space, contains every vertex
+  // Where the mesh's (0, 0, 0) lies in the file's coordinates: (0, 0, 0) but for a model far from
+  // the origin for its size, which load_obj moves next to it so that its float positions keep
+  // their precision (obj_loader.cpp, kFarOrigin).
+  glm::dvec3 origin{0.0};
 
   // Recomputes bbox and bounds from the mesh.
   void update_bounds();

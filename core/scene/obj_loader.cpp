@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <streambuf>
 #include <string_view>
+#include <type_traits>
 #include <unordered_map>
 
 #include <tiny_obj_loader.h>
@@ -262,7 +263,15 @@ struct CornerKeyHash {
   }
 };
 
-bool finite3(const float* p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); }
+// (tinyobjloader is the build that reads doubles, tinyobjloader_double: see `positions` in load_obj.)
+static_assert(std::is_same_v<tinyobj::real_t, double>);
+bool finite3(const double* p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); }
+
+// A model whose centre lies this many times its size from the origin is moved next to it before
+// its positions become floats: a float far out is too coarse (a teapot 4e6 away has positions in
+// steps of 0.25, 183 of its triangles became degenerate). Nearer, positions are the file's numbers
+// rounded to float, as they always were.
+constexpr double kFarOrigin = 1024.0;
 
 // map_Kd is relative to the MTL file that names it. tinyobjloader does not say which MTL a material
 // came from, so each mtllib's directory is tried in order (normally there is just one).
@@ -322,6 +331,9 @@ Model load_obj(const std::string& path, LoadWarnings* warnings) {
   for (std::size_t i = 0; i < nv; ++i) {
     if (!finite3(&attrib.vertices[3 * i])) fail(path, "vertex " + std::to_string(i + 1) + " is not finite");
   }
+  // The used vertices' positions in double, until the model's origin is known.
+  std::vector<glm::dvec3> positions;
+  std::vector<std::size_t> position_vertex;  // the file's vertex of each (for messages)
 
   std::size_t triangles = 0;
   for (const auto& shape : shapes) triangles += shape.mesh.indices.size() / 3;
@@ -396,16 +408,17 @@ Model load_obj(const std::string& path, LoadWarnings* warnings) {
           fail(path, "face index out of range (texture coordinate " + std::to_string(ix.texcoord_index + 1) + " of " + std::to_string(nt) + ")");
         }
         const CornerKey key{ix.vertex_index, ix.normal_index, ix.texcoord_index};
-        auto [it, fresh] = corners.try_emplace(key, static_cast<uint32_t>(mesh.positions.size()));
+        auto [it, fresh] = corners.try_emplace(key, static_cast<uint32_t>(positions.size()));
         if (fresh) {
-          if (mesh.positions.size() >= kMaxVertices) fail(path, "more than 2^31 vertices");
-          const float* p = &attrib.vertices[3 * static_cast<std::size_t>(ix.vertex_index)];
-          mesh.positions.emplace_back(p[0], p[1], p[2]);
+          if (positions.size() >= kMaxVertices) fail(path, "more than 2^31 vertices");
+          const double* p = &attrib.vertices[3 * static_cast<std::size_t>(ix.vertex_index)];
+          positions.emplace_back(p[0], p[1], p[2]);
+          position_vertex.push_back(static_cast<std::size_t>(ix.vertex_index));
           glm::vec3 n(0.0f);
           bool compute = true;
           if (ix.normal_index >= 0) {
-            const float* q = &attrib.normals[3 * static_cast<std::size_t>(ix.normal_index)];
-            n = glm::vec3(q[0], q[1], q[2]);
+            const double* q = &attrib.normals[3 * static_cast<std::size_t>(ix.normal_index)];
+            n = glm::vec3(glm::dvec3(q[0], q[1], q[2]));
             if (!finite3(q)) bad_normals = true;
             compute = !(glm::dot(n, n) > 0.0f) || !std::isfinite(glm::dot(n, n));
           }
@@ -413,8 +426,8 @@ Model load_obj(const std::string& path, LoadWarnings* warnings) {
           computed_normal.push_back(compute);
           glm::vec2 uv(0.0f);
           if (ix.texcoord_index >= 0) {
-            const float* q = &attrib.texcoords[2 * static_cast<std::size_t>(ix.texcoord_index)];
-            uv = glm::vec2(q[0], q[1]);
+            const double* q = &attrib.texcoords[2 * static_cast<std::size_t>(ix.texcoord_index)];
+            uv = glm::vec2(glm::dvec2(q[0], q[1]));
             if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) {
               uv = glm::vec2(0.0f);
               ++bad_uvs;
@@ -426,6 +439,22 @@ Model load_obj(const std::string& path, LoadWarnings* warnings) {
       }
     }
   }
+
+  // Positions as floats, about an origin next to the model when it lies far out (kFarOrigin).
+  glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+  for (const glm::dvec3& p : positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
+  const glm::dvec3 centre = (lo + hi) * 0.5, extent = hi - lo;
+  const double size = std::max({extent.x, extent.y, extent.z});
+  if (glm::length(centre) > kFarOrigin * size) model.origin = centre;
+  mesh.positions.reserve(positions.size());
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    const glm::vec3 p(positions[i] - model.origin);
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
+      fail(path, "vertex " + std::to_string(position_vertex[i] + 1) + " is beyond the range of floats");
+    }
+    mesh.positions.push_back(p);
+  }
+  std::vector<glm::dvec3>().swap(positions);
 
   if (bad_normals) warn.add(path + ": some normals are not finite; those vertices get normals computed from the faces");
   if (bad_uvs > 0) warn.add(path + ": " + std::to_string(bad_uvs) + " texture coordinates are not finite; replaced by (0, 0)");
