@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include <glm/glm.hpp>
+
 #include "commands.h"
 #include "options.h"
 #include "present/png_writer.h"
@@ -45,13 +47,24 @@ std::vector<uint32_t> depth_image(const Framebuffer& fb) {
   return img;
 }
 
-// Overdraw as a heat map (0 black, 1 blue, 2 green, 3 yellow, 4 orange, 5+ red) and a summary.
+// Overdraw as a heat map and a summary. Up to 5 fragments a pixel: 0 black, 1 blue, 2 green,
+// 3 yellow, 4 orange, 5 red. A frame with more (quads-64 has 64) spreads 1 .. its maximum over the
+// same colours on a log scale, so that its layers show (at 5+ red, quads-64 was one red square).
+uint32_t heat_colour(uint32_t n, uint32_t max_count) {
+  static const glm::vec3 stops[] = {{30, 60, 200}, {40, 180, 60}, {230, 220, 40}, {240, 140, 30}, {220, 30, 30}};
+  if (n == 0) return pack_rgba(0, 0, 0);
+  const float t = max_count <= 5 ? float(n - 1) : 4.0f * std::log(float(n)) / std::log(float(max_count));
+  const int i = std::min(3, int(t));
+  const glm::vec3 c = glm::mix(stops[i], stops[i + 1], std::min(1.0f, t - float(i)));
+  return pack_rgba(uint32_t(std::lround(c.x)), uint32_t(std::lround(c.y)), uint32_t(std::lround(c.z)));
+}
+
 std::vector<uint32_t> overdraw_image(const Framebuffer& fb, std::string& summary) {
-  static const uint32_t heat[] = {pack_rgba(0, 0, 0), pack_rgba(30, 60, 200), pack_rgba(40, 180, 60),
-                                  pack_rgba(230, 220, 40), pack_rgba(240, 140, 30), pack_rgba(220, 30, 30)};
   std::map<uint32_t, uint64_t> histogram;
   uint64_t sum = 0, covered = 0;
   uint32_t max_count = 0;
+  for (int y = 0; y < fb.height(); ++y)
+    for (int x = 0; x < fb.width(); ++x) max_count = std::max(max_count, fb.overdraw(x, y));
   std::vector<uint32_t> img(static_cast<std::size_t>(fb.width()) * fb.height());
   for (int y = 0; y < fb.height(); ++y)
     for (int x = 0; x < fb.width(); ++x) {
@@ -59,8 +72,7 @@ std::vector<uint32_t> overdraw_image(const Framebuffer& fb, std::string& summary
       ++histogram[std::min<uint32_t>(n, 5)];
       sum += n;
       covered += n > 0;
-      max_count = std::max(max_count, n);
-      img[static_cast<std::size_t>(y) * fb.width() + x] = heat[std::min<uint32_t>(n, 5)];
+      img[static_cast<std::size_t>(y) * fb.width() + x] = heat_colour(n, max_count);
     }
   char line[256];
   std::snprintf(line, sizeof line, "overdraw: %llu fragments on %llu covered pixels (%.2f per covered pixel), max %u;",
@@ -69,6 +81,10 @@ std::vector<uint32_t> overdraw_image(const Framebuffer& fb, std::string& summary
   summary = line;
   for (const auto& [n, count] : histogram) {
     std::snprintf(line, sizeof line, " %s%u: %llu", n == 5 ? ">=" : "", n, static_cast<unsigned long long>(count));
+    summary += line;
+  }
+  if (max_count > 5) {
+    std::snprintf(line, sizeof line, "; colours on a log scale, 1 blue to %u red", max_count);
     summary += line;
   }
   return img;

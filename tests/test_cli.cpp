@@ -232,6 +232,10 @@ TEST(Cli, DepthAndOverdrawViews) {
   EXPECT_EQ(o.out.rfind("overdraw: ", 0), 0u) << o.out;
   EXPECT_NE(o.out.find("per covered pixel"), std::string::npos) << o.out;
   expect_error(run("render --scene spot-console --view nope --out '" + dir.file("n.png") + "'"), "--view");
+  // More than 5 fragments a pixel spread over the colours (quads-64 had been one red square).
+  const Result quads = run("render --scene quads-64 --size 96x54 --view overdraw --out '" + over + "'");
+  EXPECT_EQ(quads.code, 0) << quads.out;
+  EXPECT_NE(quads.out.find("max 64; >=5: 5184; colours on a log scale, 1 blue to 64 red\n"), std::string::npos) << quads.out;
   // Wireframe lines write no depth: the view would be black without a word.
   const Result wire = run("render --scene spot-console --view depth --primitives wireframe --out '" + depth + "'");
   EXPECT_EQ(wire.code, 0) << wire.out;
