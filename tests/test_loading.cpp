@@ -525,6 +525,29 @@ TEST(BadInput, MissingMtlIsAWarning) {
   EXPECT_EQ(m.mesh.triangle_material[0], 0);
 }
 
+// What tinyobjloader misreads without a word: "Kd 0.5" is grey (it made it red), a Kd that is not
+// numbers takes the default colour with a warning (it read 0s), and map_Kd's options, which
+// tilerast does not apply, are a warning.
+TEST(BadInput, MtlColoursAndTextureOptions) {
+  TempDir d;
+  d.write("m.mtl", "newmtl grey\nKd 0.5\nnewmtl bad\nKd nan 0 0\nnewmtl xyz\nKd xyz 0.5 0.5 0.5\n"
+                   "newmtl opts\nKd 0.1 0.2 0.3 # a comment\nmap_Kd -s 2 2 1 missing.png\n");
+  LoadWarnings w;
+  const Model m = load_obj(d.write("m.obj", "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl grey\nf 1 2 3\n"
+                                            "usemtl bad\nf 1 2 3\nusemtl xyz\nf 1 2 3\nusemtl opts\nf 1 2 3\n"), &w);
+  ASSERT_EQ(m.materials.size(), 4u);
+  EXPECT_EQ(m.materials[0].diffuse, glm::vec3(0.5f));
+  EXPECT_EQ(m.materials[1].diffuse, Material{}.diffuse);
+  EXPECT_EQ(m.materials[2].diffuse, Material{}.diffuse);
+  EXPECT_EQ(m.materials[3].diffuse, glm::vec3(0.1f, 0.2f, 0.3f));
+  std::string all;
+  for (const std::string& line : w.messages) all += line + "\n";
+  EXPECT_NE(all.find("line 4: Kd is not an RGB colour (Kd r [g b]); material 'bad' takes the default colour"), std::string::npos) << all;
+  EXPECT_NE(all.find("line 6: Kd is not an RGB colour (Kd r [g b]); material 'xyz'"), std::string::npos) << all;
+  EXPECT_NE(all.find("line 9: map_Kd's options (-s ...) are not applied"), std::string::npos) << all;
+  EXPECT_NE(all.find("missing.png: file not found"), std::string::npos) << all;
+}
+
 TEST(BadInput, ThousandMaterialsShareOneMissingTexture) {
   TempDir d;
   std::string mtl, obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\n";

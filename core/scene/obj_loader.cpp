@@ -9,6 +9,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <set>
 #include <stdexcept>
 #include <streambuf>
 #include <string_view>
@@ -197,6 +198,12 @@ void blank_comments(std::string& text) {
   }
 }
 
+// Feeds tinyobjloader from the buffer already in memory, without a copy.
+class MemoryBuffer : public std::streambuf {
+ public:
+  explicit MemoryBuffer(std::string& text) { setg(text.data(), text.data(), text.data() + text.size()); }
+};
+
 // MTL files relative to the OBJ, refused unless they are regular files (tinyobjloader would open
 // a FIFO or a device and block or read forever) and of a sane size.
 class MtlReader : public tinyobj::MaterialReader {
@@ -216,23 +223,70 @@ class MtlReader : public tinyobj::MaterialReader {
       if (warn) *warn += "Material file [ " + path.string() + " ] is not a regular file of at most 4 GiB; ignored.\n";
       return false;
     }
-    std::ifstream in(path, std::ios::binary);
-    if (!in) {
-      if (warn) *warn += "Material file [ " + path.string() + " ] cannot be opened.\n";
+    std::ifstream file(path, std::ios::binary);
+    std::string text(static_cast<std::size_t>(size), '\0');
+    if (!file || (size > 0 && !file.read(text.data(), static_cast<std::streamsize>(size)))) {
+      if (warn) *warn += "Material file [ " + path.string() + " ] cannot be read.\n";
       return false;
     }
+    std::string checks;
+    text = checked_mtl(text, path.string(), &checks);
+    MemoryBuffer buf(text);
+    std::istream in(&buf);
     tinyobj::LoadMtl(material_map, materials, &in, warn, err);
+    if (warn) *warn += checks;  // (after: LoadMtl replaces what *warn held)
     return true;
   }
 
- private:
-  fs::path dir_;
-};
+  // Materials whose Kd was not a colour (they take the default colour).
+  bool bad_kd(const std::string& material) const { return bad_kd_.count(material) != 0; }
 
-// Feeds tinyobjloader from the buffer already in memory, without a copy.
-class MemoryBuffer : public std::streambuf {
- public:
-  explicit MemoryBuffer(std::string& text) { setg(text.data(), text.data(), text.data() + text.size()); }
+ private:
+  // What tinyobjloader would misread without a word: "Kd 0.5" is grey (g and b default to r, as the
+  // MTL format has it; tinyobjloader made it red), a Kd that is not numbers ("Kd nan 0 0", "Kd xyz
+  // 1 1") gives its material the default colour with a warning (tinyobjloader read 0 for each),
+  // and map_Kd's options (-s, -o, -clamp...), which tilerast does not apply, are a warning.
+  std::string checked_mtl(const std::string& text, const std::string& path, std::string* warn) {
+    std::string out;
+    out.reserve(text.size() + 64);
+    std::string material;
+    bool warned_options = false;
+    std::size_t line_no = 0;
+    for (std::size_t pos = 0; pos < text.size();) {
+      const std::size_t end = std::min(text.find('\n', pos), text.size());
+      std::string_view line(text.data() + pos, end - pos);
+      ++line_no;
+      std::vector<std::string_view> f;
+      for_each_field(line.substr(0, std::min(line.find('#'), line.size())), [&](std::string_view v) { f.push_back(v); });
+      if (f.size() >= 2 && f[0] == "newmtl") material = std::string(f[1]);
+      if (!f.empty() && f[0] == "Kd") {
+        bool numbers = f.size() == 2 || f.size() == 4;
+        for (std::size_t i = 1; i < f.size() && numbers; ++i) {
+          double v;
+          const auto [p, ec] = std::from_chars(f[i].data(), f[i].data() + f[i].size(), v);
+          numbers = ec == std::errc() && p == f[i].data() + f[i].size() && std::isfinite(v);
+        }
+        if (!numbers) {
+          bad_kd_.insert(material);
+          if (warn) *warn += "Material file [ " + path + " ] line " + std::to_string(line_no) + ": Kd is not an RGB colour (Kd r [g b]); material '" + material + "' takes the default colour.\n";
+        } else if (f.size() == 2) {
+          out.append("Kd ").append(f[1]).append(" ").append(f[1]).append(" ").append(f[1]).append("\n");
+          pos = end + 1;
+          continue;
+        }
+      }
+      if (f.size() >= 3 && f[0] == "map_Kd" && f[1].size() > 1 && f[1][0] == '-' && !warned_options) {
+        warned_options = true;
+        if (warn) *warn += "Material file [ " + path + " ] line " + std::to_string(line_no) + ": map_Kd's options (" + std::string(f[1]) + " ...) are not applied.\n";
+      }
+      out.append(line).append("\n");
+      pos = end + 1;
+    }
+    return out;
+  }
+
+  fs::path dir_;
+  std::set<std::string> bad_kd_;
 };
 
 std::vector<std::string> split_lines(const std::string& s) {
@@ -303,13 +357,13 @@ Model load_obj(const std::string& path, LoadWarnings* warnings) {
   if (obj_dir.empty()) obj_dir = ".";
 
   tinyobj::attrib_t attrib;
+  MtlReader mtl_reader(obj_dir);
   std::vector<tinyobj::shape_t> shapes;
   std::vector<tinyobj::material_t> tmaterials;
   std::string tw, te;
   {
     MemoryBuffer buf(text);
     std::istream in(&buf);
-    MtlReader mtl_reader(obj_dir);
     const bool ok = tinyobj::LoadObj(&attrib, &shapes, &tmaterials, &tw, &te, &in, &mtl_reader,
                                      /*triangulate=*/true, /*default_vcols_fallback=*/false);
     if (!ok) {
@@ -351,6 +405,7 @@ Model load_obj(const std::string& path, LoadWarnings* warnings) {
     Material m;
     m.name = tm.name;
     m.diffuse = glm::vec3(tm.diffuse[0], tm.diffuse[1], tm.diffuse[2]);
+    if (mtl_reader.bad_kd(tm.name)) m.diffuse = Material{}.diffuse;  // (warned when the MTL was read)
     if (!std::isfinite(m.diffuse.x) || !std::isfinite(m.diffuse.y) || !std::isfinite(m.diffuse.z)) {
       warn.add(path + ": material '" + tm.name + "': Kd is not finite; using the default colour");
       m.diffuse = Material{}.diffuse;
