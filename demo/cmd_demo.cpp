@@ -203,8 +203,8 @@ class Demo {
   DemoOptions& o_;
   bool tty_ = false, hud_ = true, fixed_size_ = false;
   int fixed_w_ = 0, fixed_h_ = 0;
-  int in_fd_ = 0;         // stdin, or /dev/tty when stdin is not the terminal
-  int owned_in_fd_ = -1;  // /dev/tty, opened here
+  int in_fd_ = 0;         // stdin, or the terminal on stdout when stdin is not a terminal
+  int owned_in_fd_ = -1;  // that terminal, opened here (open_input)
   // The terminal's size in pixels, to which a frame larger than it (--size) is clipped.
   std::optional<TerminalSize> screen_px_;
   Glyph glyph_ = Glyph::HalfBlock;

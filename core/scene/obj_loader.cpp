@@ -83,8 +83,9 @@ std::string read_whole_file(const std::string& path) {
 
 // tinyobjloader reads "nan" and "inf" as 0 without a word, so non-finite coordinates written as
 // text are caught here (overflowing literals such as 1e999 become infinities and are caught after
-// parsing), with malformed numbers and face indices (check_numbers, check_face). The same pass collects the mtllib names, to resolve texture paths per MTL file, and
-// counts face lines so that an enormous file is refused before it is parsed.
+// parsing), with malformed numbers and face indices (check_numbers, check_face). The same pass
+// collects the mtllib names, to resolve texture paths per MTL file, and counts face lines so that an
+// enormous file is refused before it is parsed.
 struct PreScan {
   std::vector<std::string> mtllibs;
   std::size_t face_lines = 0;
