@@ -90,15 +90,6 @@ std::vector<uint32_t> overdraw_image(const Framebuffer& fb, std::string& summary
   return img;
 }
 
-// Whether path is "-" or names the file standard output is open on (/dev/stdout, or the file it
-// was redirected to).
-bool writes_to_stdout(const std::string& path) {
-  if (path == "-") return true;
-  struct stat file, out;
-  return ::stat(path.c_str(), &file) == 0 && ::fstat(STDOUT_FILENO, &out) == 0 && file.st_dev == out.st_dev &&
-         file.st_ino == out.st_ino;
-}
-
 int run_render(RenderOptions& o) {
   if (o.scene.empty() == o.model.empty()) throw CLI::ValidationError("render", "give exactly one of --scene or --model");
   if (o.view != "color" && o.view != "depth" && o.view != "overdraw") throw CLI::ValidationError("--view", "must be color, depth or overdraw");

@@ -163,6 +163,11 @@ TEST(Cli, PngOnStandardOutput) {
     EXPECT_NE(text.find("overdraw: "), std::string::npos) << text;
     EXPECT_NE(text.find("wrote "), std::string::npos) << text;
   }
+  // /dev/stdout is written through stdout, not opened again (which truncated what came before).
+  const std::string mixed = dir.file("mixed.bin");
+  ASSERT_EQ(shell("(echo BEFORE; " + bin + " render --scene spot-console --view overdraw --out /dev/stdout 2>/dev/null; echo AFTER) > '" + mixed + "'").code, 0);
+  std::ifstream mf(mixed, std::ios::binary);
+  EXPECT_TRUE(std::string((std::istreambuf_iterator<char>(mf)), std::istreambuf_iterator<char>()) == "BEFORE\n" + want + "AFTER\n");
 }
 
 // A PNG that cannot be written whole leaves the file that was there as it was (it is written
@@ -179,6 +184,21 @@ TEST(Cli, FailedWriteKeepsTheFileThatWasThere) {
   int files = 0;
   for (const auto& e : fs::directory_iterator(fs::path(png).parent_path())) files += e.is_regular_file();
   EXPECT_EQ(files, 1);
+  // Through a symbolic link, the file it names is kept, and so is the link (it had been removed,
+  // its file left truncated); a name too long for a suffix is kept too (it had been written in
+  // place, then removed).
+  const std::string link = dir.file("link.png"), long_name = dir.write(std::string(240, 'a') + ".png", "long");
+  fs::create_symlink(png, link);
+  for (const std::string& out : {link, long_name}) {
+    expect_error(shell("(trap '' XFSZ; ulimit -f 4; " + bin + " render --scene spot-console --size 1000x1000 --out '" + out + "')"),
+                 "cannot write PNG: File too large");
+  }
+  EXPECT_TRUE(fs::is_symlink(link));
+  std::ifstream kept(png), kept_long(long_name);
+  EXPECT_EQ(std::string((std::istreambuf_iterator<char>(kept)), std::istreambuf_iterator<char>()), "what was there");
+  EXPECT_EQ(std::string((std::istreambuf_iterator<char>(kept_long)), std::istreambuf_iterator<char>()), "long");
+  fs::remove(link);
+  fs::remove(long_name);
   // Written whole, it replaces the file, keeping its permissions.
   fs::permissions(png, fs::perms::owner_read | fs::perms::owner_write);
   ASSERT_EQ(run("render --scene spot-console --out '" + png + "'").code, 0);

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <memory>
@@ -32,13 +33,16 @@ int write_and_close(std::FILE* f, const std::vector<unsigned char>& bytes) {
   throw std::runtime_error(path + ": cannot write PNG: " + std::strerror(reason));
 }
 
-// A new file beside `path` for the PNG to be written into and then renamed over path, so that a
-// failed write leaves what was there before. Made with the permissions fopen would give path
+// A new file in the directory of `path` for the PNG to be written into and then renamed over path,
+// so that a failed write leaves what was there before. Its name is short whatever path's is (a
+// name near NAME_MAX had no room for a suffix), and it has the permissions fopen would give path
 // (0666 less the umask). nullptr (and no file) when none can be made there.
 std::FILE* open_beside(const std::string& path, std::string& temp) {
   static std::atomic<unsigned> serial{0};
+  std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  if (dir.empty()) dir = std::filesystem::path(".");
   for (int attempt = 0; attempt < 100; ++attempt) {
-    temp = path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(serial++);
+    temp = (dir / (".tilerast-" + std::to_string(::getpid()) + "-" + std::to_string(serial++) + ".tmp")).string();
     const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
     if (fd >= 0) {
       if (std::FILE* f = ::fdopen(fd, "wb")) return f;
@@ -51,41 +55,69 @@ std::FILE* open_beside(const std::string& path, std::string& temp) {
   return nullptr;
 }
 
-// The whole of `bytes` as the file at path ("-": standard output). A regular file (or a path that
-// names nothing yet) is replaced only once the new one is written whole; anything else (a device
-// such as /dev/stdout or /dev/full, a FIFO, a symbolic link) is written in place, as fopen would.
+// The whole of `bytes` as the file at path ("-": standard output). A regular file, or a path that
+// names nothing yet, is replaced only once the new one is written whole, with the old one's owner
+// and permissions; through a symbolic link, the file it names is the one replaced (the link stays).
+// Anything else (a device such as /dev/full, a FIFO, a dangling link) is written in place, as
+// fopen would, and never removed.
 void write_file_whole(const std::string& path, const std::vector<unsigned char>& bytes) {
-  if (path == "-") {
-    if (const int reason = write_and_close(stdout, bytes)) write_failed("standard output", reason);
+  // (Standard output's own file is written through stdout: opened again it would be truncated,
+  // losing what stdout had written before, and renamed over it would leave stdout writing to a
+  // file nobody can see.)
+  if (writes_to_stdout(path)) {
+    if (const int reason = write_and_close(stdout, bytes)) write_failed(path == "-" ? "standard output" : path, reason);
     return;
   }
+  std::string target = path;
   struct stat st;
-  const bool exists = ::lstat(path.c_str(), &st) == 0;
+  bool exists = ::lstat(path.c_str(), &st) == 0;
+  if (exists && S_ISLNK(st.st_mode)) {
+    if (char* real = ::realpath(path.c_str(), nullptr)) {
+      target = real;
+      std::free(real);
+      exists = ::stat(target.c_str(), &st) == 0;
+    }
+  }
   std::string temp;
   std::FILE* f = nullptr;
   // (A regular file this process may not write is left to fopen to refuse, not replaced.)
-  if (!exists || (S_ISREG(st.st_mode) && ::access(path.c_str(), W_OK) == 0)) {
-    f = open_beside(path, temp);
-    if (f && exists) ::fchmod(::fileno(f), st.st_mode & 07777);  // the replaced file's permissions
+  const bool replaceable = !exists || (S_ISREG(st.st_mode) && ::access(target.c_str(), W_OK) == 0);
+  if (replaceable) {
+    f = open_beside(target, temp);
+    if (f && exists) {
+      // The replaced file's owner (where this process may give it) and permissions, in that order:
+      // a change of owner clears the set-user-ID bits.
+      [[maybe_unused]] const int owned = ::fchown(::fileno(f), st.st_uid, st.st_gid);
+      ::fchmod(::fileno(f), st.st_mode & 07777);
+    }
   }
-  if (!f) {  // in place (or the directory has no room for a second file: then as before)
+  const bool in_place = !f;
+  if (in_place) {  // (or the directory has no room for a second file: then as fopen would)
     temp.clear();
     f = std::fopen(path.c_str(), "wb");
     if (!f) write_failed(path, errno);
   }
   int reason = write_and_close(f, bytes);
-  if (!temp.empty()) {
-    if (reason == 0 && ::rename(temp.c_str(), path.c_str()) != 0) reason = errno;
+  if (!in_place) {
+    if (reason == 0 && ::rename(temp.c_str(), target.c_str()) != 0) reason = errno;
     if (reason != 0) ::unlink(temp.c_str());
   } else if (reason != 0) {
-    // No truncated PNG left behind; only a regular file is removed (never a device such as /dev/full).
-    std::error_code ec;
-    if (std::filesystem::is_regular_file(path, ec)) std::filesystem::remove(path, ec);
+    // No truncated PNG left behind, but only a regular file is removed: never a device such as
+    // /dev/full, nor a symbolic link (is_regular_file follows one; lstat does not).
+    struct stat now;
+    if (::lstat(path.c_str(), &now) == 0 && S_ISREG(now.st_mode)) ::unlink(path.c_str());
   }
   if (reason != 0) write_failed(path, reason);
 }
 
 }  // namespace
+
+bool writes_to_stdout(const std::string& path) {
+  if (path == "-") return true;
+  struct stat file, out;
+  return ::stat(path.c_str(), &file) == 0 && ::fstat(STDOUT_FILENO, &out) == 0 && file.st_dev == out.st_dev &&
+         file.st_ino == out.st_ino;
+}
 
 void write_png(const std::string& path, const ImageView& image) {
   if (!image.pixels || image.width <= 0 || image.height <= 0 || image.stride < image.width) {

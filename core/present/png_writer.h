@@ -15,6 +15,11 @@ namespace tr {
 // inconsistent view.
 void write_png(const std::string& path, const ImageView& image);
 
+// Whether write_png(path) writes to standard output: path is "-", or names the file stdout is open
+// on (/dev/stdout, /proc/self/fd/1, a link to either, or the file stdout was redirected to), which
+// is written through stdout itself.
+bool writes_to_stdout(const std::string& path);
+
 // Reads a PNG (or any stb_image format) as packed RGBA (pack_rgba), row 0 at the top, rows tightly
 // packed. For tests and tools. Throws std::runtime_error("<path>: <reason>").
 std::vector<uint32_t> read_png_rgba(const std::string& path, int& w, int& h);
