@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -220,6 +221,7 @@ class Demo {
   float yaw_ = 0.0f, pitch_ = 0.0f, distance_ = kStartDistance;
   int spin_deg_ = 0;
   bool paused_ = false, quit_ = false;
+  bool keyed_ = false;  // a key came while waiting for the next frame (wait_until)
   // Changes to the frames or the presenter wait until no frame is being presented.
   bool resize_ = false, invalidate_ = false;
 
@@ -282,8 +284,10 @@ bool Demo::open_input() {
 
 // Sleeps until t, reading keys and the terminal's answers as they come: an answer read only when the
 // loop next woke would have made the round trip look as long as the frame period (--fps 10: 95 ms).
+// A key ends the wait, so that it shows at once: at --fps 1, q had taken up to 0.95 s to quit.
 void Demo::wait_until(Clock::time_point t) {
-  while (term_ && !quit_ && !quit_signalled()) {
+  keyed_ = false;
+  while (term_ && !quit_ && !quit_signalled() && !keyed_) {
     const auto left = t - Clock::now();
     if (left <= Clock::duration::zero()) return;
     const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(left).count();
@@ -293,7 +297,7 @@ void Demo::wait_until(Clock::time_point t) {
     if (ready > 0 && !(pfd.revents & POLLIN)) break;  // hung up: sleep the rest
     if (ready > 0) handle_input();
   }
-  std::this_thread::sleep_until(t);
+  if (!term_ || (!quit_ && !quit_signalled() && !keyed_)) std::this_thread::sleep_until(t);
 }
 
 void Demo::handle_event(const InputEvent& e) {
@@ -350,6 +354,7 @@ void Demo::handle_event(const InputEvent& e) {
   }
   pitch_ = std::clamp(pitch_, -89.0f, 89.0f);
   distance_ = std::clamp(distance_, kMinDistance, kMaxDistance);
+  if (e.key != Key::StatusReport) keyed_ = true;
 }
 
 void Demo::handle_input() {
@@ -562,6 +567,22 @@ int Demo::run() {
     po.color = auto_color_mode(env);
   } else {
     po.color = o_.color == "256" ? ColorMode::Palette256 : ColorMode::TrueColor;
+  }
+  if (!o_.dump_last_frame.empty()) {
+    // Found out now rather than after the whole run: standard output carries the frames, and a
+    // directory that is not there fails only when the frame is written.
+    if (writes_to_stdout(o_.dump_last_frame)) {
+      std::fprintf(stderr, "tilerast: error: --dump-last-frame %s: standard output carries the frames; give a file\n",
+                   o_.dump_last_frame.c_str());
+      return 1;
+    }
+    const std::filesystem::path dir = std::filesystem::path(o_.dump_last_frame).parent_path();
+    std::error_code ec;
+    if (!dir.empty() && !std::filesystem::is_directory(dir, ec)) {
+      std::fprintf(stderr, "tilerast: error: --dump-last-frame %s: no directory %s\n", o_.dump_last_frame.c_str(),
+                   dir.string().c_str());
+      return 1;
+    }
   }
   glyph_ = o_.glyph == "space" ? Glyph::Space : Glyph::HalfBlock;
   po.glyph = glyph_;
