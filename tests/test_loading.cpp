@@ -530,12 +530,20 @@ TEST(BadInput, MissingMtlIsAWarning) {
 // tilerast does not apply, are a warning.
 TEST(BadInput, MtlColoursAndTextureOptions) {
   TempDir d;
-  d.write("m.mtl", "newmtl grey\nKd 0.5\nnewmtl bad\nKd nan 0 0\nnewmtl xyz\nKd xyz 0.5 0.5 0.5\n"
-                   "newmtl opts\nKd 0.1 0.2 0.3 # a comment\nmap_Kd -s 2 2 1 missing.png\n");
+  // (With a byte order mark and comments: "newmtl grey # note" had been named with its comment.)
+  d.write("m.mtl", "\xEF\xBB\xBFnewmtl grey # note\nKd 0.5\nnewmtl bad\nKd nan 0 0\nnewmtl xyz\nKd xyz 0.5 0.5 0.5\n"
+                   "newmtl opts\nKd 0.1 0.2 0.3 # a comment\nmap_Kd -s 2 2 1 missing.png\n"
+                   "newmtl texture\nmap_Kd -o 0.5 -clamp on t.png # tinyobjloader took t.png for -o's third number\n");
+  const uint32_t texel = pack_rgba(10, 20, 30);
+  write_png(d.file("t.png"), ImageView{&texel, 1, 1, 1});
   LoadWarnings w;
   const Model m = load_obj(d.write("m.obj", "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl grey\nf 1 2 3\n"
-                                            "usemtl bad\nf 1 2 3\nusemtl xyz\nf 1 2 3\nusemtl opts\nf 1 2 3\n"), &w);
-  ASSERT_EQ(m.materials.size(), 4u);
+                                            "usemtl bad\nf 1 2 3\nusemtl xyz\nf 1 2 3\nusemtl opts\nf 1 2 3\n"
+                                            "usemtl texture\nf 1 2 3\n"), &w);
+  ASSERT_EQ(m.materials.size(), 5u);
+  EXPECT_EQ(m.materials[0].name, "grey");
+  ASSERT_NE(m.materials[4].texture, nullptr);
+  EXPECT_EQ(m.materials[4].texture->texel(0, 0), texel);
   EXPECT_EQ(m.materials[0].diffuse, glm::vec3(0.5f));
   EXPECT_EQ(m.materials[1].diffuse, Material{}.diffuse);
   EXPECT_EQ(m.materials[2].diffuse, Material{}.diffuse);

@@ -231,7 +231,7 @@ class MtlReader : public tinyobj::MaterialReader {
       return false;
     }
     std::string checks;
-    text = checked_mtl(text, path.string(), &checks);
+    text = checked_mtl(std::move(text), path.string(), &checks);
     MemoryBuffer buf(text);
     std::istream in(&buf);
     tinyobj::LoadMtl(material_map, materials, &in, warn, err);
@@ -246,44 +246,75 @@ class MtlReader : public tinyobj::MaterialReader {
   // What tinyobjloader would misread without a word: "Kd 0.5" is grey (g and b default to r, as the
   // MTL format has it; tinyobjloader made it red), a Kd that is not numbers ("Kd nan 0 0", "Kd xyz
   // 1 1") gives its material the default colour with a warning (tinyobjloader read 0 for each),
-  // and map_Kd's options (-s, -o, -clamp...), which tilerast does not apply, are a warning.
-  std::string checked_mtl(const std::string& text, const std::string& path, std::string* warn) {
+  // comments and a UTF-8 byte order mark go (a "newmtl red # note" was named with its comment),
+  // and map_Kd's options (-s, -o, -clamp...), which tilerast does not apply, are taken off the
+  // line with a warning (tinyobjloader reads three numbers after -o, -s and -t, and "-o 0.5
+  // tex.png" lost its texture).
+  std::string checked_mtl(std::string text, const std::string& path, std::string* warn) {
+    if (text.size() >= 3 && text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);
+    blank_comments(text);
     std::string out;
     out.reserve(text.size() + 64);
     std::string material;
     bool warned_options = false;
     std::size_t line_no = 0;
-    for (std::size_t pos = 0; pos < text.size();) {
-      const std::size_t end = std::min(text.find('\n', pos), text.size());
-      std::string_view line(text.data() + pos, end - pos);
+    for (std::size_t pos = 0; pos < text.size(); pos = std::min(text.find('\n', pos), text.size()) + 1) {
+      const std::string_view line(text.data() + pos, std::min(text.find('\n', pos), text.size()) - pos);
       ++line_no;
+      const std::string where = "Material file [ " + path + " ] line " + std::to_string(line_no) + ": ";
       std::vector<std::string_view> f;
-      for_each_field(line.substr(0, std::min(line.find('#'), line.size())), [&](std::string_view v) { f.push_back(v); });
+      for_each_field(line, [&](std::string_view v) { f.push_back(v); });
       if (f.size() >= 2 && f[0] == "newmtl") material = std::string(f[1]);
       if (!f.empty() && f[0] == "Kd") {
         bool numbers = f.size() == 2 || f.size() == 4;
-        for (std::size_t i = 1; i < f.size() && numbers; ++i) {
-          double v;
-          const auto [p, ec] = std::from_chars(f[i].data(), f[i].data() + f[i].size(), v);
-          numbers = ec == std::errc() && p == f[i].data() + f[i].size() && std::isfinite(v);
-        }
+        for (std::size_t i = 1; i < f.size() && numbers; ++i) numbers = is_number(f[i]);
         if (!numbers) {
           bad_kd_.insert(material);
-          if (warn) *warn += "Material file [ " + path + " ] line " + std::to_string(line_no) + ": Kd is not an RGB colour (Kd r [g b]); material '" + material + "' takes the default colour.\n";
+          if (warn) *warn += where + "Kd is not an RGB colour (Kd r [g b]); material '" + material + "' takes the default colour.\n";
         } else if (f.size() == 2) {
           out.append("Kd ").append(f[1]).append(" ").append(f[1]).append(" ").append(f[1]).append("\n");
-          pos = end + 1;
           continue;
         }
       }
-      if (f.size() >= 3 && f[0] == "map_Kd" && f[1].size() > 1 && f[1][0] == '-' && !warned_options) {
+      if (f.size() >= 2 && f[0] == "map_Kd" && f[1].size() > 1 && f[1][0] == '-') {
+        const std::size_t name = texture_name_field(f);
+        if (warn && !warned_options) *warn += where + "map_Kd's options (" + std::string(f[1]) + " ...) are not applied.\n";
         warned_options = true;
-        if (warn) *warn += "Material file [ " + path + " ] line " + std::to_string(line_no) + ": map_Kd's options (" + std::string(f[1]) + " ...) are not applied.\n";
+        if (name == f.size()) {
+          if (warn) *warn += where + "map_Kd names no file after its options; ignored.\n";
+          continue;
+        }
+        // The name is the rest of the line (it may hold spaces).
+        out.append("map_Kd ").append(line.substr(static_cast<std::size_t>(f[name].data() - line.data()))).append("\n");
+        continue;
       }
       out.append(line).append("\n");
-      pos = end + 1;
     }
     return out;
+  }
+
+  static bool is_number(std::string_view field) {
+    double v;
+    const auto [p, ec] = std::from_chars(field.data(), field.data() + field.size(), v);
+    return ec == std::errc() && p == field.data() + field.size() && std::isfinite(v);
+  }
+
+  // The field of a map_Kd line (f[0]) where the texture's name starts, past its options: -o, -s
+  // and -t take one to three numbers, -mm two values, the other options one. f.size() when no name
+  // is left.
+  static std::size_t texture_name_field(const std::vector<std::string_view>& f) {
+    std::size_t i = 1;
+    while (i < f.size() && f[i].size() > 1 && f[i][0] == '-') {
+      const std::string_view option = f[i++];
+      if (option == "-o" || option == "-s" || option == "-t") {
+        for (int k = 0; k < 3 && i + 1 < f.size() && is_number(f[i]); ++k) ++i;
+      } else if (option == "-mm") {
+        i += 2;
+      } else {
+        ++i;  // -blendu, -blendv, -bm, -boost, -cc, -clamp, -imfchan, -texres, -type: one value
+      }
+    }
+    return std::min(i, f.size());
   }
 
   fs::path dir_;
