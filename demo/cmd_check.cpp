@@ -204,7 +204,7 @@ Command add_check_command(CLI::App& app) {
   cmd->add_option("--frame", o->frames, "Frames k: the model turned k degrees about +Y (default: 0 17 123)")
       ->delimiter(',')
       ->check(CLI::Range(0, 1000000));
-  cmd->add_option("--size", o->size, "Frame size WxH (default: each scene's)");
+  cmd->add_option("--size", o->size, "Frame size WxH (default: each scene's)")->check(kNotEmpty);
   cmd->add_option("--backend", o->backends, "Backends to compare (default: every SIMD backend this CPU has)")
       ->delimiter(',')
       ->check(CLI::IsMember({"scalar", "sse41", "avx2", "avx512"}));

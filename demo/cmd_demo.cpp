@@ -720,13 +720,15 @@ Command add_demo_command(CLI::App& app) {
   cmd->add_option("--fps", o->fps, "Frame rate cap (0 = as fast as the terminal takes frames)")->check(CLI::Range(0, 1000));
   cmd->add_option("--frames", o->frames, "Quit after N frames and print statistics to stderr")->check(CLI::Range(1, 100000000));
   cmd->add_option("--hud", o->hud, "Status line on the top row: on or off")->check(CLI::IsMember({"on", "off"}));
-  cmd->add_option("--dump-last-frame", o->dump_last_frame, "Write the rendered pixels of the last presented frame (without the HUD row) to this PNG");
+  cmd->add_option("--dump-last-frame", o->dump_last_frame, "Write the rendered pixels of the last presented frame (without the HUD row) to this PNG")
+      ->check(kNotEmpty);
   cmd->add_flag("--hold", o->hold, "Keep the last frame on screen until q, Esc or a signal");
   cmd->add_option("--color", o->color, "truecolor, 256 or auto (from COLORTERM and TERM)")
       ->check(CLI::IsMember({"truecolor", "256", "auto"}));
   cmd->add_option("--glyph", o->glyph, "halfblock (2 pixels per cell) or space (1 pixel per cell)")
       ->check(CLI::IsMember({"halfblock", "space"}));
-  cmd->add_option("--size", o->size, "Fixed frame size WxH in pixels instead of following the terminal (shown clipped to it)");
+  cmd->add_option("--size", o->size, "Fixed frame size WxH in pixels instead of following the terminal (shown clipped to it)")
+      ->check(kNotEmpty);
   o->common.add_to(*cmd);
   return [o] { return Demo(*o).run(); };
 }

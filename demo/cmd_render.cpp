@@ -191,9 +191,9 @@ Command add_render_command(CLI::App& app) {
   cmd->add_option("--frames", o->frames, "Render frames 0..N-1 and print median/min/max ms per frame (with -v, each stage's median too); the PNG is of frame N-1")
       ->check(CLI::Range(1, 1000000))
       ->excludes(frame);
-  cmd->add_option("--size", o->size, "Frame size WxH (default: the scene's)");
+  cmd->add_option("--size", o->size, "Frame size WxH (default: the scene's)")->check(kNotEmpty);
   cmd->add_option("--view", o->view, "What to write: color, depth or overdraw");
-  cmd->add_option("--out", o->out, "PNG file to write (- for standard output)");
+  cmd->add_option("--out", o->out, "PNG file to write (- for standard output)")->check(kNotEmpty);
   o->common.add_to(*cmd);
   return [o] { return run_render(*o); };
 }

@@ -1,11 +1,15 @@
 // tilerast: render (to PNG), demo (in the terminal), check (every backend against the scalar
 // reference), info (CPU and backend).
+#include <csignal>
 #include <cstdio>
 #include <exception>
 
 #include "commands.h"
 
 int main(int argc, char** argv) {
+  // A file size limit (ulimit -f) is then an error from write() (EFBIG), reported with the file kept
+  // as it was, instead of the signal killing the program with its temporary file left behind.
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"tilerast: a tiled SIMD CPU rasterizer for OBJ models, to PNG or the terminal"};
   app.require_subcommand(1);
   std::vector<std::pair<CLI::App*, tr::cli::Command>> commands;

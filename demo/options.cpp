@@ -32,6 +32,9 @@ void CommonOptions::add_settings_to(CLI::App& cmd) {
   cmd.add_flag("--bilinear", bilinear, "Bilinear texture filtering (nearest by default)");
 }
 
+const CLI::Validator kNotEmpty([](std::string& s) { return s.empty() ? std::string("must not be empty") : std::string(); },
+                               "NOT EMPTY", "not empty");
+
 ShadingMode shading_mode(const std::string& name, ShadingMode otherwise) {
   return parse_shading(name).value_or(otherwise);
 }

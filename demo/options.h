@@ -24,6 +24,10 @@ struct CommonOptions {
   Projection projection_kind() const;
 };
 
+// For options whose empty value would otherwise pass for the option not given (`--out ''` had
+// written the default file name, `--size ''` the default size).
+extern const CLI::Validator kNotEmpty;
+
 // unlit, flat, gouraud or phong; `otherwise` for any other name (an option left empty).
 ShadingMode shading_mode(const std::string& name, ShadingMode otherwise);
 

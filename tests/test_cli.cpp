@@ -133,6 +133,8 @@ TEST(Cli, BadSizes) {
   expect_error(run("render --scene spot-console --size -64x48" + out), "expected WxH");
   expect_error(run("render --scene spot-console --size '+64x48'" + out), "expected WxH");
   expect_error(run("render --scene spot-console --size ' 64x48'" + out), "expected WxH");
+  expect_error(run("render --scene spot-console --size ''" + out), "--size: must not be empty");
+  expect_error(run("render --scene spot-console --out ''"), "--out: must not be empty");
   EXPECT_FALSE(fs::exists(dir.file("x.png")));
   ASSERT_EQ(run("render --scene spot-console --size 0064x048" + out).code, 0);
   uint32_t w = 0, h = 0;
@@ -176,7 +178,8 @@ TEST(Cli, FailedWriteKeepsTheFileThatWasThere) {
   TempDir dir;
   const std::string png = dir.write("keep.png", "what was there");
   const std::string bin = std::string("'") + TILERAST_BINARY + "'";
-  const Result r = shell("(trap '' XFSZ; ulimit -f 4; " + bin + " render --scene spot-console --size 1000x1000 --out '" + png + "')");
+  // (No trap for SIGXFSZ: the program ignores it, so that the write fails with EFBIG and cleans up.)
+  const Result r = shell("(ulimit -f 4; " + bin + " render --scene spot-console --size 1000x1000 --out '" + png + "')");
   expect_error(r, png + ": cannot write PNG: File too large");
   std::ifstream f(png);
   const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());

@@ -397,6 +397,10 @@ TEST(BadInput, MalformedCoordinates) {
   expect_load_error(d.write("letters.obj", "v a b c\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"), "malformed coordinate 'a' (line 1)");
   expect_load_error(d.write("comma.obj", "v 0 0 0\nv 0,5 0 0\nv 0 1 0\nf 1 2 3\n"), "malformed coordinate '0,5' (line 2)");
   expect_load_error(d.write("vt.obj", std::string(kTriangle) + "vt 0.5x 0\nf 1/1 2/1 3/1\n"), "malformed coordinate");
+  // Too few numbers: tinyobjloader fills in 0s, and drops a v with none (later indices then shift).
+  expect_load_error(d.write("v1.obj", "v 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"), "v with 1 numbers, fewer than 3 (line 1)");
+  expect_load_error(d.write("vn2.obj", std::string(kTriangle) + "vn 0 1\nf 1//1 2//1 3//1\n"), "vn with 2 numbers");
+  expect_load_error(d.write("v0.obj", "v \nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"), "v with 0 numbers");
   // A comment after a face (tinyobjloader alone refuses the line).
   const Model commented = load_obj(d.write("fc.obj", std::string(kTriangle) + "f 1 2 3 # the one face\n# done\n"));
   EXPECT_EQ(commented.mesh.triangle_count(), 1u);

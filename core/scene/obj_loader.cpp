@@ -105,8 +105,10 @@ void for_each_field(std::string_view line, F&& f) {
 // tinyobjloader reads what is not a number as 0, and a number up to its first stray character, all
 // without a word ("v a b c" is the origin, "v 0,5 0 0" is x = 0): every field of a v, vt or vn line
 // must be a number whole.
-void check_numbers(std::string_view fields, const std::string& path, std::size_t line_no) {
+int check_numbers(std::string_view fields, const std::string& path, std::size_t line_no) {
+  int count = 0;
   for_each_field(fields, [&](std::string_view field) {
+    ++count;
     if (field.size() > 1 && field[0] == '+') field.remove_prefix(1);  // (from_chars takes no '+')
     double value;
     const auto [end, ec] = std::from_chars(field.data(), field.data() + field.size(), value);
@@ -114,6 +116,7 @@ void check_numbers(std::string_view fields, const std::string& path, std::size_t
       fail(path, "malformed coordinate '" + std::string(field) + "' (line " + std::to_string(line_no) + ")");
     }
   });
+  return count;
 }
 
 // A face's corners are v, v/t, v//n or v/t/n, each index a non-zero integer (negative: relative)
@@ -173,7 +176,14 @@ PreScan prescan(const std::string& text, const std::string& path) {
       if (line.find_first_of("nNiI", kw) != std::string_view::npos) {
         fail(path, "non-finite coordinate (line " + std::to_string(line_no) + ")");
       }
-      check_numbers(line.substr(kw), path, line_no);
+      // v x y z [w] (or with r g b), vn x y z, vt u [v [w]]: tinyobjloader fills what is missing
+      // with 0, and drops a v with no number at all, so that later indices point elsewhere.
+      const int numbers = check_numbers(line.substr(kw), path, line_no);
+      const int least = kw == 1 ? 3 : line[1] == 'n' ? 3 : 1;
+      if (numbers < least) {
+        fail(path, std::string(line.substr(0, kw)) + " with " + std::to_string(numbers) + " numbers, fewer than " +
+                       std::to_string(least) + " (line " + std::to_string(line_no) + ")");
+      }
     } else if (starts("mtllib")) {
       std::size_t p = 6;
       while (p < line.size()) {
@@ -212,7 +222,11 @@ class MtlReader : public tinyobj::MaterialReader {
   explicit MtlReader(fs::path dir) : dir_(std::move(dir)) {}
   bool operator()(const std::string& name, std::vector<tinyobj::material_t>* materials,
                   std::map<std::string, int>* material_map, std::string* warn, std::string* err) override {
-    const fs::path path = dir_ / name;
+    // tinyobjloader splits an mtllib line at spaces only: a tab or a blanked comment after the name
+    // stays on it, or comes as an empty name (which had been warned about as the OBJ's directory).
+    const std::size_t first = name.find_first_not_of(" \t\r"), last = name.find_last_not_of(" \t\r");
+    if (first == std::string::npos) return false;
+    const fs::path path = dir_ / name.substr(first, last - first + 1);
     std::error_code ec;
     const auto status = fs::status(path, ec);
     if (!fs::exists(status)) {
