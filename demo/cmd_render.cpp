@@ -94,8 +94,11 @@ int run_render(RenderOptions& o) {
   if (o.scene.empty() == o.model.empty()) throw CLI::ValidationError("render", "give exactly one of --scene or --model");
   if (o.view != "color" && o.view != "depth" && o.view != "overdraw") throw CLI::ValidationError("--view", "must be color, depth or overdraw");
   // What is printed goes to stderr when the PNG goes to stdout ("-", or a path that is stdout's file).
-  std::FILE* const messages = !o.out.empty() && writes_to_stdout(o.out) ? stderr : stdout;
-  if (o.out == "-" && ::isatty(STDOUT_FILENO)) throw CLI::ValidationError("--out", "- would write the PNG to the terminal; redirect standard output");
+  const bool png_on_stdout = !o.out.empty() && writes_to_stdout(o.out);
+  std::FILE* const messages = png_on_stdout ? stderr : stdout;
+  if (png_on_stdout && ::isatty(STDOUT_FILENO)) {
+    throw CLI::ValidationError("--out", o.out + " would write the PNG to the terminal; redirect standard output");
+  }
   SceneBuilder builder;
   const SceneSpec* spec = nullptr;
   int width = 1920, height = 1080;
