@@ -1,5 +1,4 @@
 // `tilerast render`: one canonical scene (or any OBJ) to PNG, or N frames timed.
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
