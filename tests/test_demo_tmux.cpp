@@ -172,6 +172,17 @@ class DemoTmux : public ::testing::Test {
   std::string demo() const { return "env -u NO_COLOR " + bin_ + " demo"; }
   void tmux(const std::string& args) { ASSERT_EQ(std::system((tmux_ + " " + args).c_str()), 0) << args; }
 
+  // A session running the demo for `frames` frames of `size` pixels (no HUD, uncapped, scalar),
+  // dumping the last to dir_/last.png, holding it, and writing its exit status to dir_/rc once q
+  // is pressed; `redirect` goes after the demo's arguments (such as "< /dev/null").
+  void start_dumping_demo(const std::string& name, int cols, int rows, int frames, const std::string& size,
+                          const std::string& redirect = "") {
+    new_session(name, cols, rows,
+                demo() + " --frames " + std::to_string(frames) + " --hud off --size " + size + " --fps 0 --dump-last-frame " +
+                    dir_ + "/last.png --hold --color truecolor --backend scalar " + redirect + " 2>" + dir_ +
+                    "/err; echo \\$? > " + dir_ + "/rc; sleep 30");
+  }
+
   // The PNG the demo dumps (--dump-last-frame), once it is there whole; false after 20 s.
   bool wait_for_png(const std::string& png, std::vector<uint32_t>& pixels, int& w, int& h) {
     return wait_until(
@@ -223,9 +234,7 @@ TEST_F(DemoTmux, PresentsTheDumpedFramePixelForPixel) {
   if (!have_tmux()) GTEST_SKIP() << "tmux is not on PATH";
   const int cols = 80, rows = 21, fw = 80, fh = 40;
   const std::string png = dir_ + "/last.png", rc = dir_ + "/rc";
-  new_session("px", cols, rows,
-              demo() + " --frames 30 --hud off --size 80x40 --fps 0 --dump-last-frame " + png +
-                  " --hold --color truecolor --backend scalar 2>" + dir_ + "/err; echo \\$? > " + rc + "; sleep 30");
+  start_dumping_demo("px", cols, rows, 30, "80x40");
   int w = 0, h = 0;
   std::vector<uint32_t> expected;
   ASSERT_TRUE(wait_for_png(png, expected, w, h)) << "no PNG; stderr: " << read_text(dir_ + "/err");
@@ -251,9 +260,7 @@ TEST_F(DemoTmux, ClipsAFrameLargerThanThePaneAndReadsKeysWithoutStdin) {
   if (!have_tmux()) GTEST_SKIP() << "tmux is not on PATH";
   const int cols = 40, rows = 11;
   const std::string png = dir_ + "/last.png", rc = dir_ + "/rc";
-  new_session("clip", cols, rows,
-              demo() + " --frames 10 --hud off --size 80x40 --fps 0 --dump-last-frame " + png +
-                  " --hold --color truecolor --backend scalar < /dev/null 2>" + dir_ + "/err; echo \\$? > " + rc + "; sleep 30");
+  start_dumping_demo("clip", cols, rows, 10, "80x40", "< /dev/null");
   int w = 0, h = 0;
   std::vector<uint32_t> frame;
   ASSERT_TRUE(wait_for_png(png, frame, w, h)) << "no PNG; stderr: " << read_text(dir_ + "/err");

@@ -54,8 +54,10 @@ Texture load_texture(const std::string& path, std::size_t max_texels) {
   int w = 0, h = 0, channels = 0;
   if (!stbi_info(path.c_str(), &w, &h, &channels)) {
     // stb refuses a PNG of over 2^30 bytes decoded in its header check, saying only "unknown image type".
-    if (!png_header_size(path, w, h)) fail(path, "not a readable image (" + stb_reason() + ")");
-    if (w <= kMaxTextureSide && h <= kMaxTextureSide) fail(path, "not a readable image (" + stb_reason() + ")");
+    // (A PNG header of a size within the limit is refused for stb's reason; a larger one below.)
+    if (!png_header_size(path, w, h) || (w <= kMaxTextureSide && h <= kMaxTextureSide)) {
+      fail(path, "not a readable image (" + stb_reason() + ")");
+    }
   }
   if (w <= 0 || h <= 0) fail(path, "image has no pixels");
   if (w > kMaxTextureSide || h > kMaxTextureSide) {
