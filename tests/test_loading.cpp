@@ -372,6 +372,15 @@ TEST(BadInput, FaceIndexOutOfRange) {
   expect_load_error(d.write("e.obj", std::string(kTriangle) + "f 1 2 3 7\n"), "out of range");
   expect_load_error(d.write("f.obj", std::string(kTriangle) + "v 1 1 0\nf 1 2 4 3 9\n"), "out of range");
   expect_load_error(d.write("g.obj", std::string(kTriangle) + "f 0 1 2\n"), "");
+  // Each named with its line: relative indices count back from their own line, others to the end.
+  expect_load_error(d.write("h.obj", std::string(kTriangle) + "f -3 -2 -4\n"),
+                    "face index -4 out of range, before the first position (line 4)");
+  expect_load_error(d.write("i.obj", "v 0 0 0\nf -1 -2 -3\nv 1 0 0\nv 0 1 0\n"), "before the first position (line 2)");
+  expect_load_error(d.write("j.obj", std::string(kTriangle) + "f 1 2 3\nf 1 2 5\nf 1 2 3\n"),
+                    "face index 5 out of range, past the last position, 3 in all (line 5)");
+  expect_load_error(d.write("k.obj", std::string(kTriangle) + "vn 0 0 1\nf 1//1 2//1 3//-2\n"), "before the first normal (line 5)");
+  // A positive index may name a vertex of a later line.
+  EXPECT_EQ(load_obj(d.write("forward.obj", "v 0 0 0\nf 1 2 3\nv 1 0 0\nv 0 1 0\n")).mesh.triangle_count(), 1u);
 }
 
 // tinyobjloader alone wraps indices past int round (4294967297 is vertex 1), reads "1.5" as 1 and

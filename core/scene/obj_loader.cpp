@@ -91,6 +91,17 @@ struct PreScan {
   std::size_t face_lines = 0;
 };
 
+// What a face's indices may refer to: the positions, texture coordinates and normals (a corner's
+// parts, in that order) seen so far, and the largest positive index of each kind with its line, so
+// that an index past the end is named with its line (the check after parsing only has the index).
+// A relative index counts back from the lines before it; a positive one may refer forward.
+struct IndexRange {
+  static constexpr const char* kKind[3] = {"position", "texture coordinate", "normal"};
+  long long seen[3] = {0, 0, 0};
+  long long largest[3] = {0, 0, 0};
+  std::size_t largest_line[3] = {0, 0, 0};
+};
+
 // The fields of a line, split at spaces and tabs (a CR of a CRLF line ending is a separator too).
 template <class F>
 void for_each_field(std::string_view line, F&& f) {
@@ -121,7 +132,7 @@ int check_numbers(std::string_view fields, const std::string& path, std::size_t 
 
 // A face's corners are v, v/t, v//n or v/t/n, each index a non-zero integer (negative: relative)
 // within int: tinyobjloader reads "1.5" as 1 and wraps 4294967297 round to 1.
-void check_face(std::string_view fields, const std::string& path, std::size_t line_no) {
+void check_face(std::string_view fields, const std::string& path, std::size_t line_no, IndexRange& range) {
   for_each_field(fields, [&](std::string_view corner) {
     const auto bad = [&](const char* what) {
       fail(path, what + (" in face corner '" + std::string(corner) + "' (line " + std::to_string(line_no) + ")"));
@@ -142,6 +153,14 @@ void check_face(std::string_view fields, const std::string& path, std::size_t li
             value < -static_cast<long long>(std::numeric_limits<int>::max())) {
           bad("face index out of range");
         }
+        if (value < 0 && -value > range.seen[part]) {
+          fail(path, "face index " + std::to_string(value) + " out of range, before the first " + IndexRange::kKind[part] + " (line " +
+                         std::to_string(line_no) + ")");
+        }
+        if (value > range.largest[part]) {
+          range.largest[part] = value;
+          range.largest_line[part] = line_no;
+        }
       }
       if (slash == corner.size()) break;
       if (part == 2) bad("malformed index");
@@ -152,6 +171,7 @@ void check_face(std::string_view fields, const std::string& path, std::size_t li
 
 PreScan prescan(const std::string& text, const std::string& path) {
   PreScan scan;
+  IndexRange range;
   std::size_t line_no = 0;
   std::size_t pos = 0;
   while (pos < text.size()) {
@@ -170,7 +190,7 @@ PreScan prescan(const std::string& text, const std::string& path) {
     };
     if (starts("f")) {
       ++scan.face_lines;
-      check_face(line.substr(1), path, line_no);
+      check_face(line.substr(1), path, line_no, range);
     } else if (starts("v") || starts("vn") || starts("vt")) {
       const std::size_t kw = line.find_first_of(" \t");
       if (line.find_first_of("nNiI", kw) != std::string_view::npos) {
@@ -184,6 +204,7 @@ PreScan prescan(const std::string& text, const std::string& path) {
         fail(path, std::string(line.substr(0, kw)) + " with " + std::to_string(numbers) + " numbers, fewer than " +
                        std::to_string(least) + " (line " + std::to_string(line_no) + ")");
       }
+      ++range.seen[kw == 1 ? 0 : line[1] == 't' ? 1 : 2];
     } else if (starts("mtllib")) {
       std::size_t p = 6;
       while (p < line.size()) {
@@ -194,6 +215,12 @@ PreScan prescan(const std::string& text, const std::string& path) {
         scan.mtllibs.emplace_back(line.substr(b, e - b));
         p = e;
       }
+    }
+  }
+  for (int k = 0; k < 3; ++k) {
+    if (range.largest[k] > range.seen[k]) {
+      fail(path, "face index " + std::to_string(range.largest[k]) + " out of range, past the last " + IndexRange::kKind[k] + ", " +
+                     std::to_string(range.seen[k]) + " in all (line " + std::to_string(range.largest_line[k]) + ")");
     }
   }
   return scan;
