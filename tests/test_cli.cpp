@@ -208,6 +208,17 @@ TEST(Cli, FailedWriteKeepsTheFileThatWasThere) {
   uint32_t w = 0, h = 0;
   ASSERT_TRUE(png_size(png, w, h));
   EXPECT_EQ(fs::status(png).permissions() & fs::perms::all, fs::perms::owner_read | fs::perms::owner_write);
+  // ... but not a set-user-ID or set-group-ID bit.
+  fs::permissions(png, fs::perms::owner_all | fs::perms::set_uid | fs::perms::set_gid);
+  ASSERT_EQ(run("render --scene spot-console --out '" + png + "'").code, 0);
+  EXPECT_EQ(fs::status(png).permissions() & (fs::perms::mask), fs::perms::owner_all);
+  // A file with another hard link is written in place: both names show the new picture.
+  const std::string other = dir.file("other.png");
+  fs::create_hard_link(png, other);
+  ASSERT_EQ(run("render --scene spot-console --size 64x48 --out '" + png + "'").code, 0);
+  ASSERT_TRUE(png_size(other, w, h));
+  EXPECT_EQ(w, 64u);
+  EXPECT_EQ(fs::hard_link_count(png), 2u);
 }
 
 TEST(Cli, UnknownOptionAndBackend) {

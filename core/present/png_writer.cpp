@@ -58,6 +58,7 @@ std::FILE* open_beside(const std::string& path, std::string& temp) {
 // The whole of `bytes` as the file at path ("-": standard output). A regular file, or a path that
 // names nothing yet, is replaced only once the new one is written whole, with the old one's owner
 // and permissions; through a symbolic link, the file it names is the one replaced (the link stays).
+// A file with several hard links is written in place.
 // Anything else (a device such as /dev/full, a FIFO, a dangling link) is written in place, as
 // fopen would, and never removed.
 void write_file_whole(const std::string& path, const std::vector<unsigned char>& bytes) {
@@ -80,15 +81,16 @@ void write_file_whole(const std::string& path, const std::vector<unsigned char>&
   }
   std::string temp;
   std::FILE* f = nullptr;
-  // (A regular file this process may not write is left to fopen to refuse, not replaced.)
-  const bool replaceable = !exists || (S_ISREG(st.st_mode) && ::access(target.c_str(), W_OK) == 0);
+  // (A regular file this process may not write is left to fopen to refuse, not replaced; one with
+  // other hard links is written in place, so that every name of it shows the new picture.)
+  const bool replaceable = !exists || (S_ISREG(st.st_mode) && st.st_nlink == 1 && ::access(target.c_str(), W_OK) == 0);
   if (replaceable) {
     f = open_beside(target, temp);
     if (f && exists) {
-      // The replaced file's owner (where this process may give it) and permissions, in that order:
-      // a change of owner clears the set-user-ID bits.
+      // The replaced file's owner (where this process may give it) and permissions, but never its
+      // set-user-ID, set-group-ID or sticky bits: a picture is not a program.
       [[maybe_unused]] const int owned = ::fchown(::fileno(f), st.st_uid, st.st_gid);
-      ::fchmod(::fileno(f), st.st_mode & 07777);
+      ::fchmod(::fileno(f), st.st_mode & 0777);
     }
   }
   const bool in_place = !f;
