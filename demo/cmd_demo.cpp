@@ -608,8 +608,13 @@ int Demo::run() {
   projection_ = o_.common.projection_kind();
   renderer_ = std::make_unique<Renderer>(o_.common.renderer_config());
   const int cores = std::max(1u, std::thread::hardware_concurrency());
+  // t cycles 1, 2, 4, ... up to the cores, and through a --threads count outside that list too.
   for (int t = 1; t < cores; t *= 2) thread_counts_.push_back(t);
   thread_counts_.push_back(cores);
+  if (!std::binary_search(thread_counts_.begin(), thread_counts_.end(), renderer_->threads())) {
+    thread_counts_.insert(std::upper_bound(thread_counts_.begin(), thread_counts_.end(), renderer_->threads()),
+                          renderer_->threads());
+  }
   po.status_requests = tty_;  // a pipe does not answer
   presenter_ = std::make_unique<ConsolePresenter>(po);
 
