@@ -203,15 +203,15 @@ Command add_check_command(CLI::App& app) {
   cmd->add_option("--model", o->models, "OBJ files, placed, lit and seen as the canonical scenes are (1920x1080 unless --size)");
   cmd->add_option("--frame", o->frames, "Frames k: the model turned k degrees about +Y (default: 0 17 123)")
       ->delimiter(',')
-      ->check(CLI::Range(0, 1000000));
+      ->check(whole_number_in(0, 1000000));
   cmd->add_option("--size", o->size, "Frame size WxH (default: each scene's)")->check(kNotEmpty);
   cmd->add_option("--backend", o->backends, "Backends to compare (default: every SIMD backend this CPU has)")
       ->delimiter(',')
       ->check(CLI::IsMember({"scalar", "sse41", "avx2", "avx512"}));
-  cmd->add_option("--threads", o->threads, "Thread counts (default: 1 2 3 8)")->delimiter(',')->check(CLI::Range(1, 256));
+  cmd->add_option("--threads", o->threads, "Thread counts (default: 1 2 3 8)")->delimiter(',')->check(whole_number_in(1, 256));
   cmd->add_option("--tile-size", o->tiles, "Tile sides (default: 16 32 64 128; 0 = automatic)")
       ->delimiter(',')
-      ->check(CLI::IsMember({0, 16, 32, 64, 128}));
+      ->check(kTileSide);
   cmd->add_option("--shading", o->shadings, "unlit, flat, gouraud, phong or all (default: the scene's)")
       ->delimiter(',')
       ->check(CLI::IsMember({"unlit", "flat", "gouraud", "phong", "all"}));

@@ -722,8 +722,8 @@ Command add_demo_command(CLI::App& app) {
                                              "n/p model, m shading, o projection, b backend, t threads, h HUD, "
                                              "space pause, q quit)");
   cmd->add_option("models", o->models, "OBJ files to show (default: the five models of the assets directory: spot, cow, bunny, suzanne, teapot)");
-  cmd->add_option("--fps", o->fps, "Frame rate cap (0 = as fast as the terminal takes frames)")->check(CLI::Range(0, 1000));
-  cmd->add_option("--frames", o->frames, "Quit after N frames and print statistics to stderr")->check(CLI::Range(1, 100000000));
+  cmd->add_option("--fps", o->fps, "Frame rate cap (0 = as fast as the terminal takes frames)")->check(whole_number_in(0, 1000));
+  cmd->add_option("--frames", o->frames, "Quit after N frames and print statistics to stderr")->check(whole_number_in(1, 100000000));
   cmd->add_option("--hud", o->hud, "Status line on the top row: on or off")->check(CLI::IsMember({"on", "off"}));
   cmd->add_option("--dump-last-frame", o->dump_last_frame, "Write the rendered pixels of the last presented frame (without the HUD row) to this PNG")
       ->check(kNotEmpty);

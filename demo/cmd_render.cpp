@@ -189,9 +189,9 @@ Command add_render_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("render", "Render a canonical scene (SCENES.md) or an OBJ model to PNG");
   cmd->add_option("--scene", o->scene, "Canonical scene: " + canonical_scene_list());
   cmd->add_option("--model", o->model, "An OBJ file, placed, lit and seen as the canonical scenes are");
-  CLI::Option* frame = cmd->add_option("--frame", o->frame, "Frame k: the model turned k degrees about +Y")->check(CLI::Range(0, 1000000));
+  CLI::Option* frame = cmd->add_option("--frame", o->frame, "Frame k: the model turned k degrees about +Y")->check(whole_number_in(0, 1000000));
   cmd->add_option("--frames", o->frames, "Render frames 0..N-1 and print median/min/max ms per frame (with -v, each stage's median too); the PNG is of frame N-1")
-      ->check(CLI::Range(1, 1000000))
+      ->check(whole_number_in(1, 1000000))
       ->excludes(frame);
   cmd->add_option("--size", o->size, "Frame size WxH (default: the scene's)")->check(kNotEmpty);
   cmd->add_option("--view", o->view, "What to write: color, depth or overdraw");

@@ -1,6 +1,7 @@
 #include "options.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cstdio>
 #include <optional>
 #include <stdexcept>
@@ -17,9 +18,9 @@ void CommonOptions::add_to(CLI::App& cmd) {
   add_settings_to(cmd);
   cmd.add_option("--backend", backend, "scalar, sse41, avx2, avx512 or auto (the best this CPU has)")
       ->check(CLI::IsMember({"auto", "scalar", "sse41", "avx2", "avx512"}));
-  cmd.add_option("--threads", threads, "Worker threads (0 = every core)")->check(CLI::Range(0, 256));
+  cmd.add_option("--threads", threads, "Worker threads (0 = every core)")->check(whole_number_in(0, 256));
   cmd.add_option("--tile-size", tile_size, "Tile side in pixels: 16, 32, 64 or 128 (0 = automatic)")
-      ->check(CLI::IsMember({0, 16, 32, 64, 128}));
+      ->check(kTileSide);
   cmd.add_flag("-v,--verbose", verbose, "Print the frame statistics and the time of each stage");
 }
 
@@ -31,6 +32,28 @@ void CommonOptions::add_settings_to(CLI::App& cmd) {
   cmd.add_option("--cull", cull, "back, front or none")->check(CLI::IsMember({"back", "front", "none"}));
   cmd.add_flag("--bilinear", bilinear, "Bilinear texture filtering (nearest by default)");
 }
+
+CLI::Validator whole_number_in(long long lo, long long hi) {
+  const std::string range = std::to_string(lo) + " to " + std::to_string(hi);
+  return CLI::Validator(
+      [lo, hi, range](std::string& s) {
+        long long value = 0;
+        const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), value);
+        if (s.empty() || end != s.data() + s.size() || (ec != std::errc() && ec != std::errc::result_out_of_range)) {
+          return "'" + s + "' is not a whole number (" + range + ")";
+        }
+        if (ec == std::errc::result_out_of_range || value < lo || value > hi) return s + " is outside " + range;
+        return std::string();
+      },
+      "INT in [" + std::to_string(lo) + " - " + std::to_string(hi) + "]", "whole number in " + range);
+}
+
+const CLI::Validator kTileSide(
+    [](std::string& s) {
+      const bool listed = s == "0" || s == "16" || s == "32" || s == "64" || s == "128";
+      return listed ? std::string() : "'" + s + "' is not 0, 16, 32, 64 or 128";
+    },
+    "{0,16,32,64,128}", "tile side");
 
 const CLI::Validator kNotEmpty([](std::string& s) { return s.empty() ? std::string("must not be empty") : std::string(); },
                                "NOT EMPTY", "not empty");

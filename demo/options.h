@@ -28,6 +28,11 @@ struct CommonOptions {
 // written the default file name, `--size ''` the default size).
 extern const CLI::Validator kNotEmpty;
 
+// For integer options (in place of CLI::Range, whose message for "abc" or "1.5" was "Value abc not in
+// range 0 to 256"): "'abc' is not a whole number (0 to 256)", "300 is outside 0 to 256".
+CLI::Validator whole_number_in(long long lo, long long hi);
+extern const CLI::Validator kTileSide;  // 0, 16, 32, 64 or 128, written as such ("016" is refused)
+
 // unlit, flat, gouraud or phong; `otherwise` for any other name (an option left empty).
 ShadingMode shading_mode(const std::string& name, ShadingMode otherwise);
 

@@ -143,6 +143,18 @@ TEST(Cli, BadSizes) {
   EXPECT_EQ(h, 48u);
 }
 
+// A number option names what is wrong with its value (CLI11's range check had said "Value abc not in
+// range 0 to 256" of what is no number at all).
+TEST(Cli, BadNumbers) {
+  expect_error(run("render --scene spot-console --threads abc"), "--threads: 'abc' is not a whole number (0 to 256)");
+  expect_error(run("render --scene spot-console --threads 1.5"), "'1.5' is not a whole number");
+  expect_error(run("render --scene spot-console --threads 99999999999999999999"), "99999999999999999999 is outside 0 to 256");
+  expect_error(run("render --scene spot-console --frame -1"), "--frame: -1 is outside 0 to 1000000");
+  expect_error(run("render --scene spot-console --tile-size 17"), "--tile-size: '17' is not 0, 16, 32, 64 or 128");
+  expect_error(run("check --scene spot-console --threads 1,x"), "--threads: 'x' is not a whole number (1 to 256)");
+  expect_error(run("demo --fps 1e3 --frames 1"), "--fps: '1e3' is not a whole number (0 to 1000)");
+}
+
 // --out - (or a path that is stdout's own file) puts the PNG on standard output, and whatever is
 // printed goes to stderr: the "wrote" line had overwritten the PNG's signature.
 TEST(Cli, PngOnStandardOutput) {
