@@ -684,8 +684,10 @@ int Demo::run() {
         wait_until(deadline);
       }
     }
+    // (The time taken once the last frame is presented: its present time is in the statistics.)
+    const bool presented = finish_present();
     loop_seconds = std::chrono::duration<double>(Clock::now() - start).count();
-    const bool delivered = finish_present() && !quit_signalled() && frames_ == o_.frames;
+    const bool delivered = presented && !quit_signalled() && frames_ == o_.frames;
     if (!o_.dump_last_frame.empty()) {
       // Only the slot of a frame that was encoded holds what the terminal shows.
       if (last_presented_) write_png(o_.dump_last_frame, last_presented_->fb.view());

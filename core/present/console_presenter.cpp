@@ -177,7 +177,9 @@ void ConsolePresenter::prepare(const ImageView& image) {
     invalidate();
     const std::size_t need = cells * kMaxCellBytes + std::size_t(rows) * 16 + kFrameOverhead;
     if (need > buf_capacity_) {
-      buf_ = std::make_unique<char[]>(need);
+      // Not zeroed: only what encoding writes is read. (Zeroing the worst case, kMaxCellBytes a
+      // cell, took 0.7 s of a 2000 x 2000 frame's first present, most of it page faults.)
+      buf_ = std::make_unique_for_overwrite<char[]>(need);
       buf_capacity_ = need;
     }
   }
