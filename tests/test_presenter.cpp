@@ -319,10 +319,17 @@ TEST(Presenter, NearestXterm256IsTheNearestOfCubeAndGreys) {
   EXPECT_EQ(nearest_xterm256(pack_rgba(255, 255, 255)), 231);
   EXPECT_EQ(nearest_xterm256(pack_rgba(255, 0, 0)), 196);
   EXPECT_EQ(nearest_xterm256(pack_rgba(128, 128, 128)), 244);
+  // Random colours, every grey and a grid through the cube (step 5: every level and midpoint's
+  // neighbourhood is crossed on each axis).
   std::mt19937 rng(3);
   std::uniform_int_distribution<int> d(0, 255);
-  for (int i = 0; i < 3000; ++i) {
-    const uint32_t c = pack_rgba(d(rng), d(rng), d(rng));
+  std::vector<uint32_t> colours;
+  for (int i = 0; i < 3000; ++i) colours.push_back(pack_rgba(d(rng), d(rng), d(rng)));
+  for (int v = 0; v < 256; ++v) colours.push_back(pack_rgba(v, v, v));
+  for (int r = 0; r < 256; r += 5)
+    for (int g = 0; g < 256; g += 5)
+      for (int b = 0; b < 256; b += 5) colours.push_back(pack_rgba(r, g, b));
+  for (const uint32_t c : colours) {
     auto dist = [&](uint32_t q) {
       const int dr = int(red_of(c)) - int(red_of(q)), dg = int(green_of(c)) - int(green_of(q)),
                 db = int(blue_of(c)) - int(blue_of(q));
