@@ -6,6 +6,7 @@
 // branch on every outcome.
 #include <immintrin.h>
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -40,7 +41,7 @@ bool band_cull16(const BandCullInput& in, std::size_t tri, uint32_t* const* list
   alignas(64) uint64_t xy[3][16];
   for (int j = 0; j < 16; ++j) {
     for (int k = 0; k < 3; ++k) {
-      const uint32_t vertex = ip[3 * j + k];
+      const uint32_t vertex = std::min(ip[3 * j + k], in.vertices);
       oc[k][j] = in.outcodes[vertex];
       std::memcpy(&xy[k][j], &in.screen[vertex], sizeof(uint64_t));
     }

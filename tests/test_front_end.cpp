@@ -466,8 +466,9 @@ TEST(FrontEndBandCull, SixteenAtATimeListsWhatTheScalarPassLists) {
     for (std::size_t r = 0; r < rows.size(); ++r) rows[r] = static_cast<uint16_t>(round % 3 ? rng() % bands : r % bands);
     const int vertices = 3000;
     VertexBuffer vb;
-    vb.outcode.resize(vertices);
-    vb.screen.resize(vertices);
+    vb.outcode.resize(vertices + 1);  // (with the invalid entry past the vertices, as VertexBuffer::resize makes it)
+    vb.outcode[vertices] = kVertexInvalid;
+    vb.screen.resize(vertices + 1);
     std::uniform_int_distribution<int32_t> px(-40 * kSubpixelOne, (width + 40) * kSubpixelOne),
         py(-40 * kSubpixelOne, (height + 40) * kSubpixelOne), step(-3 * kSubpixelOne, 3 * kSubpixelOne),
         big(-300 * kSubpixelOne, 300 * kSubpixelOne);
@@ -496,6 +497,7 @@ TEST(FrontEndBandCull, SixteenAtATimeListsWhatTheScalarPassLists) {
       const bool far = rng() % 64 == 0;  // a few reach another cluster (in a group of 16, a quarter)
       uint32_t i[3] = {a, a + 1, a + 2 + (far ? 3 * static_cast<uint32_t>(1 + rng() % 2) : 0u)};
       if (rng() % 16 == 0) i[2] = i[1];  // zero area
+      if (rng() % 128 == 0) i[rng() % 3] = rng() % 3 ? vertices + static_cast<uint32_t>(rng() % 4) : ~0u;  // past the vertices
       if (rng() % 2) std::swap(i[1], i[2]);
       mesh.indices.insert(mesh.indices.end(), i, i + 3);
     }
@@ -529,7 +531,7 @@ TEST(FrontEndBandCull, SixteenAtATimeListsWhatTheScalarPassLists) {
     if (bands <= kBandCullMaxBands) {  // how many groups the kernel lists itself
       int32_t table[kBandCullMaxRows] = {};
       for (std::size_t r = 0; r < rows.size(); ++r) table[r] = rows[r];
-      const BandCullInput in{mesh.indices.data(), vb.outcode.data(), vb.screen.data(), table, grid.tiles_y, height,
+      const BandCullInput in{mesh.indices.data(), vb.outcode.data(), vb.screen.data(), vertices, table, grid.tiles_y, height,
                              grid.shift, bands, p.setup.cull == CullMode::Back, p.setup.cull == CullMode::Front};
       uint32_t lists[kBandCullMaxBands][kBandCullLanes];
       uint32_t* out[kBandCullMaxBands];
@@ -539,8 +541,8 @@ TEST(FrontEndBandCull, SixteenAtATimeListsWhatTheScalarPassLists) {
       for (std::size_t t = begin; t + kBandCullLanes <= end; t += kBandCullLanes) groups_listed += wide(in, t, out, count, counts);
     }
     for (std::size_t t = begin; t < end; ++t) {  // triangles over more than two tile rows (the scalar pass's)
-      const ProjectedVertex &a = vb.screen[mesh.indices[3 * t]], &b = vb.screen[mesh.indices[3 * t + 1]],
-                            &c = vb.screen[mesh.indices[3 * t + 2]];
+      auto at = [&](std::size_t k) -> const ProjectedVertex& { return vb.screen[std::min<uint32_t>(mesh.indices[3 * t + k], vertices)]; };
+      const ProjectedVertex &a = at(0), &b = at(1), &c = at(2);
       const int y0 = std::clamp(first_centre_at_or_after(std::min({a.y, b.y, c.y})), 0, height - 1);
       const int y1 = std::clamp(first_centre_at_or_after(std::max({a.y, b.y, c.y})), 1, height);
       if (((y1 - 1) >> grid.shift) > (y0 >> grid.shift) + 1) ++tall;

@@ -24,6 +24,7 @@ struct BandCullInput {
   const uint32_t* indices = nullptr;         // the mesh's, three per triangle
   const uint32_t* outcodes = nullptr;        // the vertex buffer's
   const ProjectedVertex* screen = nullptr;   // valid where the outcode has no kOutClip or kVertexInvalid
+  uint32_t vertices = 0;                     // an index from it on is read as vertex `vertices`, invalid
   const int32_t* band_of_row = nullptr;      // the band of each tile row, at least 32 entries (one band: none)
   int rows = 0, height = 0, shift = 0;       // tile rows, the frame's pixel rows, log2 of the tile size
   int bands = 0;

@@ -24,6 +24,7 @@ enum class EarlyFate : uint8_t { Invalid, Outside, Clip, Degenerate, BackFace, S
 struct EarlyTests {
   const uint32_t* outcodes;
   const ProjectedVertex* screen;
+  uint32_t vertices;  // an index from it on reads outcodes[vertices], an invalid vertex
   bool cull_back, cull_front;
   uint64_t invalid = 0, outside = 0, degenerate = 0, backface = 0;  // the rejected, counted
 
@@ -35,7 +36,8 @@ struct EarlyTests {
 
   // For Setup, `area2` is the signed area.
   EarlyFate test(uint32_t i0, uint32_t i1, uint32_t i2, uint32_t& any_out, int64_t& area2) {
-    const uint32_t c0 = outcodes[i0], c1 = outcodes[i1], c2 = outcodes[i2];
+    const uint32_t c0 = outcodes[std::min(i0, vertices)], c1 = outcodes[std::min(i1, vertices)],
+                   c2 = outcodes[std::min(i2, vertices)];
     any_out = c0 | c1 | c2;
     if (any_out & kVertexInvalid) return ++invalid, EarlyFate::Invalid;
     if (c0 & c1 & c2 & kOutView) return ++outside, EarlyFate::Outside;
@@ -65,8 +67,8 @@ struct EarlyTests {
 
 // The early tests over p's vertices with p's cull mode.
 EarlyTests early_tests_of(const PrimitiveStageParams& p) {
-  return {p.vertices->outcode.data(), p.vertices->screen.data(), p.setup.cull == CullMode::Back,
-          p.setup.cull == CullMode::Front};
+  return {p.vertices->outcode.data(), p.vertices->screen.data(), static_cast<uint32_t>(p.vertices->size()),
+          p.setup.cull == CullMode::Back, p.setup.cull == CullMode::Front};
 }
 
 struct Emitter {
@@ -291,7 +293,7 @@ void primitive_loop(const PrimitiveStageParams& p, std::size_t tri_begin, std::s
 
 // The band_cull kernel's input for p's triangles, with `bands` bands dealt by band_of_row.
 BandCullInput band_cull_input(const PrimitiveStageParams& p, const EarlyTests& early, const int32_t* band_of_row, int bands) {
-  return {p.mesh->indices.data(), early.outcodes, early.screen, band_of_row, p.grid->tiles_y, p.setup.viewport.height,
+  return {p.mesh->indices.data(), early.outcodes, early.screen, early.vertices, band_of_row, p.grid->tiles_y, p.setup.viewport.height,
           p.grid->shift, bands, early.cull_back, early.cull_front};
 }
 

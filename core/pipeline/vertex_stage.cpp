@@ -70,8 +70,9 @@ struct Sse2 {
 }  // namespace
 
 void VertexBuffer::resize(std::size_t vertices, const VaryingLayout& layout) {
-  outcode.resize(vertices);
-  screen.resize(vertices);
+  outcode.resize(vertices + 1);
+  outcode[vertices] = kVertexInvalid;
+  screen.resize(vertices + 1);
   world.resize(layout.world_positions ? vertices : 0);
   var_count = layout.count;
   var.resize(vertices * static_cast<std::size_t>(layout.count));

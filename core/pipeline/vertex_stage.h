@@ -30,6 +30,10 @@ inline constexpr uint32_t kVertexInvalid = 1u << 15;  // NaN or infinite clip co
 
 // Clip-space positions are not kept: only triangles that need clipping use them, and those
 // recompute them (clip_position, the same arithmetic), which saves 16 bytes of traffic per vertex.
+//
+// outcode and screen have one entry more, at size(): an invalid vertex (kVertexInvalid), which the
+// early tests read in place of an index past the mesh's vertices (a mesh built by hand may hold
+// one; load_obj refuses them), so that such a triangle is dropped as invalid, not read out of bounds.
 struct VertexBuffer {
   std::vector<uint32_t> outcode;
   std::vector<ProjectedVertex> screen;  // valid where (outcode & (kOutClip | kVertexInvalid)) == 0
@@ -38,7 +42,7 @@ struct VertexBuffer {
   int var_count = 0;
 
   void resize(std::size_t vertices, const VaryingLayout& layout);  // keeps capacity
-  std::size_t size() const { return outcode.size(); }
+  std::size_t size() const { return outcode.empty() ? 0 : outcode.size() - 1; }
   const float* varyings(std::size_t v) const { return var.data() + v * var_count; }
 };
 
