@@ -247,6 +247,11 @@ void Renderer::Impl::prepare(const Scene& scene, const RenderSettings& settings,
       stats.culled_instance += tris;
       continue;
     }
+    // What load_obj always gives and a model built by hand may lack: without it a triangle's draw,
+    // or a texel, would be read out of bounds.
+    if (!inst.material_override && model.materials.empty()) {
+      throw std::invalid_argument("model '" + model.source + "' has no materials (it needs at least one)");
+    }
     w.visible = true;
 
     // Varyings this instance needs, and one DrawState per material.
@@ -277,6 +282,11 @@ void Renderer::Impl::prepare(const Scene& scene, const RenderSettings& settings,
       ds.perspective = perspective;
       ds.bilinear = settings.bilinear;
       ds.textured = mat.texture != nullptr && mat.texture->width > 0 && mat.texture->height > 0;
+      if (ds.textured && mat.texture->texels.size() < std::size_t(mat.texture->width) * std::size_t(mat.texture->height)) {
+        throw std::invalid_argument("a texture of model '" + model.source + "' is " + std::to_string(mat.texture->width) +
+                                    " x " + std::to_string(mat.texture->height) + " but holds " +
+                                    std::to_string(mat.texture->texels.size()) + " texels");
+      }
       if (ds.textured) {
         ds.texels = mat.texture->texels.data();
         ds.tex_w = mat.texture->width;
@@ -296,6 +306,10 @@ void Renderer::Impl::prepare(const Scene& scene, const RenderSettings& settings,
     }
 
     const glm::mat4 model_matrix = inst.transform.matrix();
+    // A transform with a negative determinant (an odd number of negative scales) turns the mesh
+    // inside out: its triangles wind the other way on screen, so the faces culled as back faces are
+    // the front ones unless the cull mode is swapped, and a face normal from the edges points in.
+    const bool mirrored = glm::determinant(glm::mat3(model_matrix)) < 0.0f;
     w.vertex.xf.model = model_matrix;
     w.vertex.xf.mvp = cam.view_projection() * model_matrix;
     w.vertex.xf.normal = glm::inverseTranspose(glm::mat3(model_matrix));
@@ -314,7 +328,11 @@ void Renderer::Impl::prepare(const Scene& scene, const RenderSettings& settings,
     pp.vertices = &w.vertices;
     pp.layout = L;
     pp.setup.viewport = vp;
-    pp.setup.cull = settings.cull;
+    pp.setup.cull = !mirrored ? settings.cull
+                    : settings.cull == CullMode::Back  ? CullMode::Front
+                    : settings.cull == CullMode::Front ? CullMode::Back
+                                                       : CullMode::None;
+    pp.mirrored = mirrored;
     pp.setup.perspective = perspective;
     pp.setup_quad = setup_quad;
     pp.band_cull = band_cull;
@@ -524,7 +542,7 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
   for (std::size_t s = 0; s < n; ++s) {
     bands[s].lists.resize(instances.size() * n);
     for (std::size_t i = 0; i < instances.size(); ++i) {
-      const std::size_t tris = instances[i].instance->model->mesh.triangle_count();
+      const std::size_t tris = instances[i].visible ? instances[i].instance->model->mesh.triangle_count() : 0;
       for (std::size_t t = 0; t < n; ++t) bands[s].lists[i * n + t].make_room(tris * (s + 1) / n - tris * s / n);
     }
   }
@@ -645,15 +663,18 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
   }
 }
 
+// The configuration is checked as the setters check it (the constructor had taken -5 threads as 0
+// and a tile size of 48 until the first frame refused it).
 Renderer::Renderer(const RendererConfig& config) : impl_(std::make_unique<Impl>()) {
-  impl_->config = config;
   set_backend(config.backend);
-  impl_->reset_pool();
+  set_tile_size(config.tile_size);
+  set_threads(config.threads);
 }
 
 Renderer::~Renderer() = default;
 
 void Renderer::render(const Scene& scene, const RenderSettings& settings, Framebuffer& fb, FrameStats* stats) {
+  if (fb.width() < 1 || fb.height() < 1) throw std::invalid_argument("the framebuffer has no size (resize it first)");
   FrameStats local;
   impl_->render(scene, settings, fb, stats ? *stats = FrameStats{}, *stats : local);
 }
@@ -670,7 +691,9 @@ void Renderer::set_backend(Backend b) {
 }
 
 void Renderer::set_threads(int threads) {
-  if (threads < 0) throw std::invalid_argument("thread count must be >= 0");
+  if (threads < 0 || threads > kMaxThreads) {
+    throw std::invalid_argument("thread count " + std::to_string(threads) + " is outside 0 .. " + std::to_string(kMaxThreads));
+  }
   impl_->config.threads = threads;
   impl_->reset_pool();
 }

@@ -22,26 +22,35 @@ struct RenderSettings {
   uint32_t line_color = pack_rgba(235, 235, 235);  // wireframe and points
 };
 
+// More worker threads than this are refused: each has its own scratch and stack, and thousands
+// exhausted memory instead of giving an error.
+inline constexpr int kMaxThreads = 256;
+
 struct RendererConfig {
   Backend backend = Backend::Scalar;
-  int threads = 0;    // 0 = every core
-  int tile_size = 0;  // 0 = chosen from the frame size and thread count
+  int threads = 0;    // 0 = every core; at most kMaxThreads
+  int tile_size = 0;  // 0 = chosen from the frame size and thread count; else 16, 32, 64 or 128
 };
 
 class Renderer {
  public:
+  // Throws std::invalid_argument for a configuration the setters below refuse.
   explicit Renderer(const RendererConfig& config = {});
   ~Renderer();
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
 
-  // Renders one frame. Throws std::invalid_argument for unusable settings (too many lights); bad
-  // geometry never throws, it is dropped and counted in the statistics.
+  // Renders one frame. Throws std::invalid_argument for what cannot be drawn: too many lights, a
+  // framebuffer of no size, a model without materials, a texture with fewer texels than its size.
+  // Bad geometry never throws: triangles with non-finite coordinates or an index past the vertices
+  // are dropped and counted (dropped_invalid). An instance without a model draws nothing. An
+  // instance whose transform mirrors it (negative determinant) is culled as its model faces, the
+  // cull mode swapped for its reversed winding.
   void render(const Scene& scene, const RenderSettings& settings, Framebuffer& fb, FrameStats* stats = nullptr);
 
   void set_backend(Backend b);  // throws std::invalid_argument when the CPU lacks it
-  void set_threads(int threads);
-  void set_tile_size(int tile_size);  // 0 = automatic
+  void set_threads(int threads);      // throws std::invalid_argument outside 0 .. kMaxThreads
+  void set_tile_size(int tile_size);  // 0 = automatic; throws std::invalid_argument for other sizes
 
   Backend backend() const;
   int threads() const;

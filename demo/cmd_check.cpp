@@ -208,7 +208,7 @@ Command add_check_command(CLI::App& app) {
   cmd->add_option("--backend", o->backends, "Backends to compare (default: every SIMD backend this CPU has)")
       ->delimiter(',')
       ->check(CLI::IsMember({"scalar", "sse41", "avx2", "avx512"}));
-  cmd->add_option("--threads", o->threads, "Thread counts (default: 1 2 3 8)")->delimiter(',')->check(whole_number_in(1, 256));
+  cmd->add_option("--threads", o->threads, "Thread counts (default: 1 2 3 8)")->delimiter(',')->check(whole_number_in(1, kMaxThreads));
   cmd->add_option("--tile-size", o->tiles, "Tile sides (default: 16 32 64 128; 0 = automatic)")
       ->delimiter(',')
       ->check(kTileSide);

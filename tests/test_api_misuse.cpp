@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -13,6 +14,7 @@
 
 #include "renderer.h"
 #include "scene/canonical_scenes.h"
+#include "scene/texture.h"
 #include "test_util.h"
 
 namespace tr {
@@ -75,6 +77,127 @@ TEST(HandBuilt, IndicesPastTheVerticesAreDroppedAsInvalid) {
       EXPECT_GT(gs.drawn, 0u) << what;
     }
   }
+}
+
+// A transform with a negative determinant reverses the triangles' winding on screen: the cull mode
+// is swapped for it, and a face's normal (flat shading) still points out. The grid is symmetric
+// about x = 0, so mirrored in x it covers the same pixels with the same colours (its diagonals the
+// other way). Before, back-face culling removed the whole mirrored grid.
+TEST(HandBuilt, AMirroredInstanceIsCulledAndLitAsItsModel) {
+  const Model m = grid_model(4);
+  for (const ShadingMode mode : {ShadingMode::Unlit, ShadingMode::Flat, ShadingMode::Gouraud, ShadingMode::Phong}) {
+    for (const CullMode cull : {CullMode::Back, CullMode::None}) {
+      Framebuffer plain(64, 48), mirrored(64, 48);
+      Scene s = scene_of(m, 64, 48);
+      s.lights.directional.push_back({glm::vec3(0.2f, 0.1f, 1.0f), glm::vec3(1.0f), 0.8f});
+      RenderSettings rs;
+      rs.shading = mode;
+      rs.cull = cull;
+      Renderer r;
+      FrameStats ps, ms;
+      r.render(s, rs, plain, &ps);
+      s.instances[0].transform.scale = glm::vec3(-1.0f, 1.0f, 1.0f);
+      r.render(s, rs, mirrored, &ms);
+      EXPECT_EQ(ms.drawn, ps.drawn) << int(mode) << " " << int(cull);
+      int differ = 0;
+      for (int y = 0; y < 48; ++y)
+        for (int x = 0; x < 64; ++x) differ += plain.pixel(x, y) != mirrored.pixel(x, y);
+      EXPECT_EQ(differ, 0) << "shading " << int(mode) << ", cull " << int(cull);
+    }
+  }
+  // Front culling culls the mirrored grid's front faces: all of it.
+  Scene s = scene_of(m, 64, 48);
+  s.instances[0].transform.scale = glm::vec3(1.0f, -1.0f, 1.0f);
+  RenderSettings rs;
+  rs.cull = CullMode::Front;
+  Framebuffer fb(64, 48);
+  FrameStats st;
+  Renderer().render(s, rs, fb, &st);
+  EXPECT_EQ(st.drawn, 0u);
+  EXPECT_EQ(st.culled_backface, m.mesh.triangle_count());
+}
+
+// What cannot be drawn is refused with std::invalid_argument naming it; an instance without a model
+// draws nothing (banded or not). These had crashed.
+TEST(HandBuilt, UnusableScenesAreRefused) {
+  const Model good = grid_model(2);
+  for (const int threads : {1, 2}) {
+    Renderer r({Backend::Scalar, threads, 0});
+    Framebuffer fb(64, 48);
+    Scene s = scene_of(good, 64, 48);
+    s.instances.emplace_back();  // no model
+    FrameStats st;
+    r.render(s, RenderSettings{}, fb, &st);
+    EXPECT_EQ(st.drawn, good.mesh.triangle_count());
+
+    Model bare = good;
+    bare.materials.clear();
+    EXPECT_THROW(r.render(scene_of(bare, 64, 48), RenderSettings{}, fb), std::invalid_argument);
+    Model hollow = good;
+    auto tex = std::make_shared<Texture>();
+    tex->width = 4;
+    tex->height = 4;
+    tex->texels.assign(15, 0u);  // one short
+    hollow.materials[0].texture = tex;
+    try {
+      r.render(scene_of(hollow, 64, 48), RenderSettings{}, fb);
+      ADD_FAILURE() << "a texture short of texels was drawn";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("4 x 4 but holds 15 texels"), std::string::npos) << e.what();
+    }
+    // A material override stands in for missing materials.
+    Scene o = scene_of(bare, 64, 48);
+    o.instances[0].material_override = Material{};
+    r.render(o, RenderSettings{}, fb, &st);
+    EXPECT_EQ(st.drawn, good.mesh.triangle_count());
+  }
+  // A framebuffer without a size: default-constructed, or moved from (it had kept its size without
+  // its buffers).
+  Renderer r;
+  Framebuffer none;
+  EXPECT_THROW(r.render(scene_of(good, 64, 48), RenderSettings{}, none), std::invalid_argument);
+  Framebuffer a(64, 48);
+  Framebuffer b(std::move(a));
+  EXPECT_EQ(a.width(), 0);
+  EXPECT_EQ(a.height(), 0);
+  EXPECT_EQ(a.view().pixels, nullptr);
+  EXPECT_THROW(r.render(scene_of(good, 64, 48), RenderSettings{}, a), std::invalid_argument);
+  r.render(scene_of(good, 64, 48), RenderSettings{}, b);
+  Framebuffer c;
+  c = std::move(b);
+  EXPECT_EQ(b.width(), 0);
+  EXPECT_EQ(c.width(), 64);
+}
+
+// The renderer's configuration is checked the same way by the constructor and the setters, and the
+// thread count has a limit (100,000 threads had exhausted memory).
+TEST(HandBuilt, ConfigurationIsCheckedWhereverItIsGiven) {
+  EXPECT_THROW(Renderer({Backend::Scalar, -5, 0}), std::invalid_argument);
+  EXPECT_THROW(Renderer({Backend::Scalar, kMaxThreads + 1, 0}), std::invalid_argument);
+  EXPECT_THROW(Renderer({Backend::Scalar, 0, 48}), std::invalid_argument);
+  EXPECT_THROW(Renderer({Backend::Scalar, 0, -64}), std::invalid_argument);
+  Renderer r({Backend::Scalar, 3, 32});
+  EXPECT_EQ(r.threads(), 3);
+  EXPECT_EQ(r.tile_size_for(640, 480), 32);
+  EXPECT_THROW(r.set_threads(100000), std::invalid_argument);
+  EXPECT_THROW(r.set_tile_size(48), std::invalid_argument);
+  EXPECT_EQ(r.threads(), 3);
+  EXPECT_EQ(r.tile_size_for(640, 480), 32);
+}
+
+// Overdraw counting asked for before the framebuffer has a size takes effect at the first resize
+// (it had been lost).
+TEST(HandBuilt, OverdrawAskedForBeforeTheSizeIsKept) {
+  Framebuffer fb;
+  fb.enable_overdraw(true);
+  fb.resize(64, 48);
+  ASSERT_TRUE(fb.overdraw_enabled());
+  ASSERT_NE(fb.overdraw_row(0), nullptr);
+  const Model m = grid_model(2);
+  Renderer().render(scene_of(m, 64, 48), RenderSettings{}, fb);
+  EXPECT_EQ(fb.overdraw(32, 24), 1u);
+  fb.enable_overdraw(false);
+  EXPECT_EQ(fb.overdraw_row(0), nullptr);
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace tr {
 
@@ -14,7 +15,6 @@ void Framebuffer::resize(int width, int height) {
   }
   if (width == width_ && height == height_) return;
   forget_clean_tiles();
-  bool had_overdraw = overdraw_enabled();
   width_ = width;
   height_ = height;
   stride_ = (width + kRowAlignPixels - 1) / kRowAlignPixels * kRowAlignPixels;
@@ -29,12 +29,29 @@ void Framebuffer::resize(int width, int height) {
   std::size_t n = static_cast<std::size_t>(stride_) * rows;
   color_.resize(n);
   depth_.resize(n);
-  overdraw_.resize(had_overdraw ? n : 0);
+  overdraw_.resize(overdraw_on_ ? n : 0);
 }
 
 void Framebuffer::enable_overdraw(bool on) {
   forget_clean_tiles();
+  overdraw_on_ = on;
   overdraw_.resize(on ? color_.size() : 0);
+}
+
+Framebuffer& Framebuffer::operator=(Framebuffer&& o) noexcept {
+  if (this == &o) return *this;
+  width_ = std::exchange(o.width_, 0);
+  height_ = std::exchange(o.height_, 0);
+  stride_ = std::exchange(o.stride_, 0);
+  color_ = std::move(o.color_);
+  depth_ = std::move(o.depth_);
+  overdraw_ = std::move(o.overdraw_);
+  overdraw_on_ = std::exchange(o.overdraw_on_, false);
+  clean_ = std::move(o.clean_);
+  clean_valid_ = std::exchange(o.clean_valid_, false);
+  clean_tile_size_ = o.clean_tile_size_;
+  clean_color_ = o.clean_color_;
+  return *this;
 }
 
 void Framebuffer::clear(uint32_t color, float depth) {

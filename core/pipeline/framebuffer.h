@@ -1,6 +1,7 @@
 #pragma once
 // The render target: RGBA8 colour and float depth, rows padded to whole SIMD groups.
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "util/aligned_buffer.h"
@@ -38,6 +39,10 @@ class Framebuffer {
   Framebuffer() = default;
   // Throws std::invalid_argument for sizes outside 1..kMaxFrameSide.
   Framebuffer(int width, int height) { resize(width, height); }
+  // A moved-from framebuffer is empty (0 x 0), as a default-constructed one (it had kept its size
+  // without its buffers).
+  Framebuffer(Framebuffer&& o) noexcept { *this = std::move(o); }
+  Framebuffer& operator=(Framebuffer&& o) noexcept;
   void resize(int width, int height);
 
   int width() const { return width_; }
@@ -62,8 +67,9 @@ class Framebuffer {
 
   // Overdraw counting: how many fragments passed coverage at each pixel. Off by default; when on,
   // every backend increments it for each covered pixel (whether or not the depth test passes).
+  // (Asked for before the framebuffer has a size, it takes effect at the first resize.)
   void enable_overdraw(bool on);
-  bool overdraw_enabled() const { return overdraw_.size() != 0; }
+  bool overdraw_enabled() const { return overdraw_on_; }
   uint32_t* overdraw_row(int y) {
     forget_clean_tiles();
     return overdraw_enabled() ? overdraw_.data() + static_cast<std::size_t>(y) * stride_ : nullptr;
@@ -90,6 +96,7 @@ class Framebuffer {
   AlignedBuffer<float> depth_;
   AlignedBuffer<uint32_t> overdraw_;
   std::vector<uint8_t> clean_;
+  bool overdraw_on_ = false;
   bool clean_valid_ = false;
   int clean_tile_size_ = 0;
   uint32_t clean_color_ = 0;

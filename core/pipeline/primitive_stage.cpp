@@ -199,7 +199,7 @@ void primitive_loop(const PrimitiveStageParams& p, std::size_t tri_begin, std::s
     auto light_face = [&] {
       if (!p.flat_lighting) return;
       const glm::vec3 &w0 = vb.world[i0], &w1 = vb.world[i1], &w2 = vb.world[i2];
-      const glm::vec3 n = glm::cross(w1 - w0, w2 - w0);
+      const glm::vec3 n = p.mirrored ? glm::cross(w2 - w0, w1 - w0) : glm::cross(w1 - w0, w2 - w0);
       const glm::vec3 centroid = (w0 + w1 + w2) / 3.0f;
       const float nn[3] = {n.x, n.y, n.z}, pc[3] = {centroid.x, centroid.y, centroid.z};
       ref::light_factor(*p.flat_lighting, nn, pc, p.point_lights, flat_k);

@@ -29,6 +29,7 @@ struct PrimitiveStageParams {
   const uint16_t* draw_of_material = nullptr;  // DrawState index per material of the mesh
   uint16_t material_count = 0;
   const DrawState* flat_lighting = nullptr;    // set for flat shading: face lighting at setup
+  bool mirrored = false;                 // the instance's transform reverses winding: face normals negated
   bool point_lights = false;
   bool wireframe = false;                // emit edges of visible triangles instead of binning them
   // When set, unclipped triangles are set up four at a time by it (setup_quad.h; the same

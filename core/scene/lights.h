@@ -1,6 +1,7 @@
 #pragma once
-// Lights: an ambient term plus any number of directional and point lights, summed per channel and
-// clamped (colour = base * clamp(ambient + sum(light * max(0, n.l)), 0, 1)).
+// Lights: an ambient term plus up to kMaxLights (8, draw_state.h) directional and as many point
+// lights, summed per channel and clamped (colour = base * clamp(ambient + sum(light * max(0, n.l)),
+// 0, 1)); Renderer::render refuses more.
 #include <vector>
 
 #include <glm/glm.hpp>

@@ -4,6 +4,7 @@
 #include <cstddef>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <new>
 #include <utility>
 
@@ -36,6 +37,8 @@ class AlignedBuffer {
     data_ = nullptr;
     size_ = 0;
     if (n == 0) return;
+    // (A count whose bytes do not fit size_t had wrapped round to a small block.)
+    if (n > (std::numeric_limits<std::size_t>::max() - kCacheLine) / sizeof(T)) throw std::bad_alloc();
     std::size_t bytes = (n * sizeof(T) + kCacheLine - 1) / kCacheLine * kCacheLine;
     data_ = static_cast<T*>(std::aligned_alloc(kCacheLine, bytes));
     if (!data_) throw std::bad_alloc();
