@@ -301,7 +301,17 @@ TEST(PipelineClipping, HugeTrianglesCoverTheFrameExactlyOnce) {
   // Two that share a diagonal through the frame.
   const Model two = test::make_model({{-3000, -3000, -1}, {3000, -2990, -1.5f}, {2990, 3000, -2}, {-2990, 3000, -1}},
                                      {0, 1, 2, 0, 2, 3});
-  for (const Model* m : {&one, &two}) {
+  // Far larger: cut in floats, the clipped vertices of a triangle 1e12 across were tens of
+  // thousands of clip units off, and it covered half the frame.
+  std::vector<Model> huge;
+  for (const float k : {1e8f, 1e10f, 1e12f, 1e14f}) {
+    huge.push_back(test::make_model({{-k, -k, -1}, {k, -k, -1}, {0, k, -1}}, {0, 1, 2}));
+    huge.push_back(test::make_model({{-k, -k, -1}, {k, -0.999f * k, -1.5f}, {k, k, -2}, {-0.999f * k, k, -1}},
+                                    {0, 1, 2, 0, 2, 3}));
+  }
+  std::vector<const Model*> models = {&one, &two};
+  for (const Model& m : huge) models.push_back(&m);
+  for (const Model* m : models) {
     Framebuffer fb(64, 48);
     const FrameStats st = render(scene_of(*m, cam), settings(ShadingMode::Unlit, CullMode::None), fb);
     EXPECT_EQ(st.clipped, m->mesh.triangle_count());
@@ -310,8 +320,9 @@ TEST(PipelineClipping, HugeTrianglesCoverTheFrameExactlyOnce) {
     for (int y = 0; y < fb.height(); ++y)
       for (int x = 0; x < fb.width(); ++x)
         if (fb.overdraw(x, y) != 1u && ++bad <= 3)
-          ADD_FAILURE() << m->mesh.triangle_count() << " triangles: pixel " << x << "," << y << " count " << fb.overdraw(x, y);
-    EXPECT_EQ(bad, 0);
+          ADD_FAILURE() << m->mesh.triangle_count() << " triangles, " << m->mesh.positions[1].x << " across: pixel " << x
+                        << "," << y << " count " << fb.overdraw(x, y);
+    EXPECT_EQ(bad, 0) << m->mesh.positions[1].x;
   }
 }
 

@@ -14,61 +14,76 @@ GuardBand guard_band_for(int width, int height) {
 
 namespace {
 
+// The clipper works in doubles and rounds the polygon to floats once at the end. In floats, a vertex
+// made by cutting an edge between two vertices far out (a ground plane 1e12 across) came out with
+// an error of |coordinate| * 2^-24 (60,000 clip units at 1e12), far more than the guard band's
+// margin: a triangle covering the whole view filled half of it. Doubles keep that error within a
+// pixel for coordinates up to about 1e15 times w.
+struct DVertex {
+  glm::dvec4 pos;
+  double var[kMaxVaryings];
+};
+
 // Signed distance to each clip plane; inside when >= 0.
-float plane_distance(const glm::vec4& p, uint32_t plane, const GuardBand& g) {
+double plane_distance(const glm::dvec4& p, uint32_t plane, const GuardBand& g) {
   switch (plane) {
     case kOutNear: return p.z + p.w;
     case kOutFar: return p.w - p.z;
-    case kOutGuardLeft: return p.x + g.gx * p.w;
-    case kOutGuardRight: return g.gx * p.w - p.x;
-    case kOutGuardBottom: return p.y + g.gy * p.w;
-    case kOutGuardTop: return g.gy * p.w - p.y;
-    case kOutLeft: return p.x + p.w;
-    case kOutRight: return p.w - p.x;
-    case kOutBottom: return p.y + p.w;
-    case kOutTop: return p.w - p.y;
-    default: return 0.0f;
+    case kOutGuardLeft: return p.x + double(g.gx) * p.w;
+    case kOutGuardRight: return double(g.gx) * p.w - p.x;
+    case kOutGuardBottom: return p.y + double(g.gy) * p.w;
+    case kOutGuardTop: return double(g.gy) * p.w - p.y;
+    default: return 0.0;
   }
 }
 
-void lerp_vertex(const ClipVertex& in, const ClipVertex& out, float t, int n, ClipVertex& r) {
+void lerp_vertex(const DVertex& in, const DVertex& out, double t, int n, DVertex& r) {
   r.pos = in.pos + (out.pos - in.pos) * t;
   for (int i = 0; i < n; ++i) r.var[i] = in.var[i] + (out.var[i] - in.var[i]) * t;
 }
 
-}  // namespace
+DVertex widened(const ClipVertex& v, int n) {
+  DVertex d;
+  d.pos = glm::dvec4(v.pos);
+  for (int i = 0; i < n; ++i) d.var[i] = v.var[i];
+  return d;
+}
 
+}  // namespace
 
 int clip_triangle(const ClipVertex& a, const ClipVertex& b, const ClipVertex& c, uint32_t planes,
                   const GuardBand& g, int varying_count, ClipVertex* out) {
-  ClipVertex buf[2][kMaxClipVertices + 1];
-  ClipVertex* src = buf[0];
-  ClipVertex* dst = buf[1];
-  src[0] = a;
-  src[1] = b;
-  src[2] = c;
+  DVertex buf[2][kMaxClipVertices + 1];
+  DVertex* src = buf[0];
+  DVertex* dst = buf[1];
+  src[0] = widened(a, varying_count);
+  src[1] = widened(b, varying_count);
+  src[2] = widened(c, varying_count);
   int n = 3;
   for (uint32_t bit = 1; bit <= kOutGuardTop && n > 0; bit <<= 1) {
-    if (!(planes & bit)) continue;
+    if (!(planes & bit & kOutClip)) continue;
     int m = 0;
     for (int i = 0; i < n; ++i) {
-      const ClipVertex& p = src[i];
-      const ClipVertex& q = src[(i + 1) % n];
-      const float dp = plane_distance(p.pos, bit, g), dq = plane_distance(q.pos, bit, g);
-      const bool p_in = dp >= 0.0f, q_in = dq >= 0.0f;
+      const DVertex& p = src[i];
+      const DVertex& q = src[(i + 1) % n];
+      const double dp = plane_distance(p.pos, bit, g), dq = plane_distance(q.pos, bit, g);
+      const bool p_in = dp >= 0.0, q_in = dq >= 0.0;
       if (p_in) dst[m++] = p;
       if (p_in != q_in && m < kMaxClipVertices) {
         // Always from the inside vertex to the outside one: the same numbers for a shared edge.
-        const ClipVertex& in = p_in ? p : q;
-        const ClipVertex& ou = p_in ? q : p;
-        const float din = p_in ? dp : dq, dout = p_in ? dq : dp;
+        const DVertex& in = p_in ? p : q;
+        const DVertex& ou = p_in ? q : p;
+        const double din = p_in ? dp : dq, dout = p_in ? dq : dp;
         lerp_vertex(in, ou, din / (din - dout), varying_count, dst[m++]);
       }
     }
     n = m;
     std::swap(src, dst);
   }
-  std::copy(src, src + n, out);
+  for (int k = 0; k < n; ++k) {
+    out[k].pos = glm::vec4(src[k].pos);
+    for (int i = 0; i < varying_count; ++i) out[k].var[i] = static_cast<float>(src[k].var[i]);
+  }
   return n;
 }
 
