@@ -2,6 +2,7 @@
 // it knows are clear) giving exactly the bytes of a fresh one, and the frame's stage times.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <set>
@@ -62,6 +63,38 @@ TEST(Lines, ClippedToTheFrameWithoutWritingOutside) {
   EXPECT_EQ(draw_line(fb, -100000, 3, 100000, 3, 1u), 16u);      // a huge horizontal line: one row
   EXPECT_EQ(draw_line(fb, -50, -50, -10, -20, 1u), 0u);          // entirely outside: nothing
   EXPECT_EQ(draw_line(fb, 3, -1000, 3, 1000, 2u), 8u);           // vertical through the frame
+}
+
+// A clipped triangle's wireframe is what is left of its own three edges: not the diagonals of the
+// fan its clipped polygon is drawn as, nor the cuts along the clip planes. (A triangle 2e4 across
+// around the view drew a diagonal across the frame; each piece of the fan drew three lines.)
+TEST(Wireframe, ClippedTrianglesDrawOnlyTheirOwnEdges) {
+  RenderSettings rs;
+  rs.primitives = PrimitiveMode::Wireframe;
+  rs.cull = CullMode::None;
+  auto render = [&](const Model& m, FrameStats& st) {
+    Scene s;
+    s.camera = canonical_camera(64, 64, Projection::Perspective);
+    s.instances.push_back(ModelInstance{&m, {}, {}});
+    Framebuffer fb(64, 64);
+    Renderer().render(s, rs, fb, &st);
+    return lit_pixels(fb, rs.line_color);
+  };
+  FrameStats st;
+  const float k = 1e4f;
+  const Model around = test::make_model({{-k, -k, 0}, {k, -k, 0}, {0, k, 0}}, {0, 1, 2});
+  EXPECT_TRUE(render(around, st).empty());
+  EXPECT_EQ(st.clipped, 1u);
+  EXPECT_EQ(st.lines_drawn, 0u);  // its edges lie beyond the guard band: the polygon is all cuts
+  // Cut by one guard plane (a corner far right) or by the near plane (a corner behind the eye): a
+  // four-sided polygon, three sides of it the triangle's.
+  const Model far_corner = test::make_model({{-0.5f, -0.5f, 0}, {1e4f, 0, 0}, {-0.5f, 0.5f, 0}}, {0, 1, 2});
+  const Model behind = test::make_model({{-0.5f, -0.5f, 0}, {0.5f, -0.5f, 0}, {0, 0.5f, 100}}, {0, 1, 2});
+  for (const Model* m : {&far_corner, &behind}) {
+    EXPECT_FALSE(render(*m, st).empty());
+    EXPECT_EQ(st.clipped, 1u);
+    EXPECT_EQ(st.lines_drawn, 3u);
+  }
 }
 
 TEST(FrameReuse, ReusedFramebufferEqualsFreshOne) {

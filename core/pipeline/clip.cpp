@@ -22,6 +22,7 @@ namespace {
 struct DVertex {
   glm::dvec4 pos;
   double var[kMaxVaryings];
+  bool original;  // the edge from this vertex to the next is part of an edge of the triangle
 };
 
 // Signed distance to each clip plane; inside when >= 0.
@@ -44,6 +45,7 @@ void lerp_vertex(const DVertex& in, const DVertex& out, double t, int n, DVertex
 
 DVertex widened(const ClipVertex& v, int n) {
   DVertex d;
+  d.original = true;
   d.pos = glm::dvec4(v.pos);
   for (int i = 0; i < n; ++i) d.var[i] = v.var[i];
   return d;
@@ -52,7 +54,7 @@ DVertex widened(const ClipVertex& v, int n) {
 }  // namespace
 
 int clip_triangle(const ClipVertex& a, const ClipVertex& b, const ClipVertex& c, uint32_t planes,
-                  const GuardBand& g, int varying_count, ClipVertex* out) {
+                  const GuardBand& g, int varying_count, ClipVertex* out, bool* original_edges) {
   DVertex buf[2][kMaxClipVertices + 1];
   DVertex* src = buf[0];
   DVertex* dst = buf[1];
@@ -74,7 +76,11 @@ int clip_triangle(const ClipVertex& a, const ClipVertex& b, const ClipVertex& c,
         const DVertex& in = p_in ? p : q;
         const DVertex& ou = p_in ? q : p;
         const double din = p_in ? dp : dq, dout = p_in ? dq : dp;
-        lerp_vertex(in, ou, din / (din - dout), varying_count, dst[m++]);
+        DVertex& cut = dst[m++];
+        lerp_vertex(in, ou, din / (din - dout), varying_count, cut);
+        // Leaving, the edge from the cut runs along the plane to where the polygon comes back in;
+        // entering, it is the rest of p -> q.
+        cut.original = !p_in && p.original;
       }
     }
     n = m;
@@ -82,6 +88,7 @@ int clip_triangle(const ClipVertex& a, const ClipVertex& b, const ClipVertex& c,
   }
   for (int k = 0; k < n; ++k) {
     out[k].pos = glm::vec4(src[k].pos);
+    if (original_edges) original_edges[k] = src[k].original;
     for (int i = 0; i < varying_count; ++i) out[k].var[i] = static_cast<float>(src[k].var[i]);
   }
   return n;

@@ -41,9 +41,11 @@ inline uint32_t outcode(const glm::vec4& p, const GuardBand& g) {
 // Clips the triangle a, b, c against every plane in `planes` (kOutClip bits). Writes the resulting
 // convex polygon (0 or 3..9 vertices) to out and returns its vertex count. Each intersection is
 // computed from the inside vertex towards the outside one, so an edge shared by two triangles is
-// cut at bit-identical points whichever triangle is clipped (no cracks along clip planes).
+// cut at bit-identical points whichever triangle is clipped (no cracks along clip planes). When
+// original_edges is given, original_edges[k] tells whether the edge from out[k] to the next vertex
+// is part of an edge of the triangle (the others run along a clip plane): the wireframe's edges.
 int clip_triangle(const ClipVertex& a, const ClipVertex& b, const ClipVertex& c, uint32_t planes,
-                  const GuardBand& g, int varying_count, ClipVertex* out);
+                  const GuardBand& g, int varying_count, ClipVertex* out, bool* original_edges = nullptr);
 inline constexpr int kMaxClipVertices = 9;
 
 }  // namespace tr

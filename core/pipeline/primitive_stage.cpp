@@ -78,8 +78,10 @@ struct Emitter {
   uint32_t triangle_bytes;
   bool counted = true;  // false: another band counts this triangle (banded frames)
 
-  // Returns true when the triangle reached the raster stage.
-  bool emit(const SetupInput& in, const SetupParams& sp, SetupResult& result) {
+  // Returns true when the triangle reached the raster stage. In wireframe, `edges` says which of its
+  // edges (bit i: v[i] -> v[i + 1]) are drawn: a clipped triangle's pieces draw only what is left
+  // of the triangle's own edges, not the fan's diagonals or the cuts along the clip planes.
+  bool emit(const SetupInput& in, const SetupParams& sp, SetupResult& result, unsigned edges = 7) {
     if (p.wireframe) {
       const int64_t area2 = signed_area2(std::array<int32_t, 3>{in.v[0].x, in.v[1].x, in.v[2].x}.data(),
                                          std::array<int32_t, 3>{in.v[0].y, in.v[1].y, in.v[2].y}.data());
@@ -87,11 +89,12 @@ struct Emitter {
       if (area2 == 0) return result = SetupResult::Degenerate, false;
       if ((sp.cull == CullMode::Back && !front) || (sp.cull == CullMode::Front && front)) return result = SetupResult::Backface, false;
       for (int i = 0; i < 3; ++i) {
+        if (!(edges & (1u << i))) continue;
         const ProjectedVertex& a = in.v[i];
         const ProjectedVertex& b = in.v[(i + 1) % 3];
         out.lines->push_back({a.x, a.y, b.x, b.y});
+        ++out.stats->lines_drawn;
       }
-      out.stats->lines_drawn += 3;
       result = SetupResult::Ok;
       return true;
     }
@@ -261,7 +264,8 @@ void primitive_loop(const PrimitiveStageParams& p, std::size_t tri_begin, std::s
       b.var[k] = vb.varyings(i1)[k];
       c.var[k] = vb.varyings(i2)[k];
     }
-    const int n = clip_triangle(a, b, c, any_out & kOutClip, p.guard, nvar, poly);
+    bool original[kMaxClipVertices];
+    const int n = clip_triangle(a, b, c, any_out & kOutClip, p.guard, nvar, poly, original);
     bool projected_ok = true;
     for (int k = 0; k < n; ++k) {
       projected[k] = project_vertex(poly[k].pos, p.setup.viewport, p.setup.perspective);
@@ -274,7 +278,8 @@ void primitive_loop(const PrimitiveStageParams& p, std::size_t tri_begin, std::s
     bool any = false, any_empty = false;
     for (int k = 1; k + 1 < n; ++k) {
       const SetupInput in{{projected[0], projected[k], projected[k + 1]}, {poly[0].var, poly[k].var, poly[k + 1].var}};
-      if (em.emit(in, piece, result)) any = true;
+      const unsigned edges = (k == 1 && original[0] ? 1u : 0u) | (original[k] ? 2u : 0u) | (k + 2 == n && original[n - 1] ? 4u : 0u);
+      if (em.emit(in, piece, result, edges)) any = true;
       else if (result == SetupResult::Empty) any_empty = true;
     }
     if (any) count(st.drawn);
