@@ -20,9 +20,11 @@
 namespace tr::cli {
 namespace {
 
+// The lists as given (list_of_items), and as items once parsed (items()).
 struct CheckOptions {
   std::vector<std::string> scenes, models, backends, shadings, projections = {"perspective"};
-  std::vector<int> frames = {0, 17, 123}, threads = {1, 2, 3, 8}, tiles = {16, 32, 64, 128};
+  std::vector<std::string> frame_lists = {"0,17,123"}, thread_lists = {"1,2,3,8"}, tile_lists = {"16,32,64,128"};
+  std::vector<int> frames, threads, tiles;
   std::string size;
   CommonOptions common;  // primitives, cull, bilinear and -v (its backend, threads and tile size are not used)
 };
@@ -82,7 +84,14 @@ std::string list_of(const std::vector<int>& v) {
   return s;
 }
 
-int run_check(const CheckOptions& o) {
+int run_check(CheckOptions o) {
+  o.scenes = list_items(o.scenes);
+  o.backends = list_items(o.backends);
+  o.shadings = list_items(o.shadings);
+  o.projections = list_items(o.projections);
+  o.frames = list_numbers(o.frame_lists);
+  o.threads = list_numbers(o.thread_lists);
+  o.tiles = list_numbers(o.tile_lists);
   const auto start = std::chrono::steady_clock::now();
   const std::vector<Backend> backends = backends_of(o.backends);
   std::vector<const SceneSpec*> specs;
@@ -106,8 +115,9 @@ int run_check(const CheckOptions& o) {
       for (int tile : o.tiles) configs.push_back({b, t, tile});
   std::string backend_list;
   for (Backend b : backends) backend_list += std::string(backend_list.empty() ? "" : " ") + backend_name(b);
-  std::printf("against the scalar reference (1 thread, 64-pixel tiles): backends %s x threads %s x tiles %s (%zu configurations a frame)\n",
-              backend_list.c_str(), list_of(o.threads).c_str(), list_of(o.tiles).c_str(), configs.size());
+  std::printf("against the scalar reference (1 thread, 64-pixel tiles): backends %s x threads %s x tiles %s (%s a frame)\n",
+              backend_list.c_str(), list_of(o.threads).c_str(), list_of(o.tiles).c_str(),
+              count_of(static_cast<long long>(configs.size()), "configuration").c_str());
 
   // One renderer per thread count: switching its backend and tile size is free, its threads are not.
   Renderer reference(RendererConfig{Backend::Scalar, 1, 64});
@@ -181,8 +191,9 @@ int run_check(const CheckOptions& o) {
   for (const std::string& w : builder.warnings()) std::fprintf(stderr, "tilerast: warning: %s\n", w.c_str());
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (differing == 0) {
-    std::printf("identical: %zu frames x %zu configurations, %zu renders (%.1f s)\n", cases.size(), configs.size(),
-                renders, seconds);
+    std::printf("identical: %s x %s, %s (%.1f s)\n", count_of(static_cast<long long>(cases.size()), "frame").c_str(),
+                count_of(static_cast<long long>(configs.size()), "configuration").c_str(),
+                count_of(static_cast<long long>(renders), "render").c_str(), seconds);
     return 0;
   }
   std::printf("DIFFERENT: %zu of %zu renders (%zu of %zu frames) differ from the scalar reference (%.1f s)\n",
@@ -198,26 +209,24 @@ Command add_check_command(CLI::App& app) {
       "check",
       "Compare every SIMD backend x threads x tile size with the scalar reference, byte for byte (colour and depth); "
       "exit 0 when all are identical, 1 when any differs, 2 on an error");
+  // (Scene names are checked by run_check, which lists the known ones.)
+  const CLI::Validator any_name([](std::string&) { return std::string(); }, "NAME");
   cmd->add_option("--scene", o->scenes, "Canonical scenes (default: all of them unless --model is given): " + canonical_scene_list())
-      ->delimiter(',');
+      ->transform(list_of_items(any_name));
   cmd->add_option("--model", o->models, "OBJ files, placed, lit and seen as the canonical scenes are (1920x1080 unless --size)");
-  cmd->add_option("--frame", o->frames, "Frames k: the model turned k degrees about +Y (default: 0 17 123)")
-      ->delimiter(',')
-      ->check(whole_number_in(0, 1000000));
+  cmd->add_option("--frame", o->frame_lists, "Frames k: the model turned k degrees about +Y (default: 0,17,123)")
+      ->transform(list_of_items(whole_number_in(0, 1000000)));
   cmd->add_option("--size", o->size, "Frame size WxH (default: each scene's)")->check(kNotEmpty);
   cmd->add_option("--backend", o->backends, "Backends to compare (default: every SIMD backend this CPU has)")
-      ->delimiter(',')
-      ->check(CLI::IsMember({"scalar", "sse41", "avx2", "avx512"}));
-  cmd->add_option("--threads", o->threads, "Thread counts (default: 1 2 3 8)")->delimiter(',')->check(whole_number_in(1, kMaxThreads));
-  cmd->add_option("--tile-size", o->tiles, "Tile sides (default: 16 32 64 128; 0 = automatic)")
-      ->delimiter(',')
-      ->check(kTileSide);
+      ->transform(list_of_items(CLI::IsMember({"scalar", "sse41", "avx2", "avx512"})));
+  cmd->add_option("--threads", o->thread_lists, "Thread counts (default: 1,2,3,8)")
+      ->transform(list_of_items(whole_number_in(1, kMaxThreads)));
+  cmd->add_option("--tile-size", o->tile_lists, "Tile sides (default: 16,32,64,128; 0 = automatic)")
+      ->transform(list_of_items(kTileSide));
   cmd->add_option("--shading", o->shadings, "unlit, flat, gouraud, phong or all (default: the scene's)")
-      ->delimiter(',')
-      ->check(CLI::IsMember({"unlit", "flat", "gouraud", "phong", "all"}));
+      ->transform(list_of_items(CLI::IsMember({"unlit", "flat", "gouraud", "phong", "all"})));
   cmd->add_option("--projection", o->projections, "perspective, ortho or all (default: perspective)")
-      ->delimiter(',')
-      ->check(CLI::IsMember({"perspective", "ortho", "all"}));
+      ->transform(list_of_items(CLI::IsMember({"perspective", "ortho", "all"})));
   o->common.add_settings_to(*cmd);
   cmd->add_flag("-v,--verbose", o->common.verbose, "One line per configuration, with its time");
   return [o] {

@@ -538,9 +538,9 @@ void Demo::print_statistics(double seconds) const {
   const double n = frames_ > 0 ? double(frames_) : 1.0;
   const double sent = t.frames > 0 ? double(t.frames) : 1.0;
   std::fprintf(stderr,
-               "demo: %lld frames in %.2f s, %.1f fps (%lld shown, %.1f fps), render %.3f ms/frame, present %.3f ms/frame, "
+               "demo: %s in %.2f s, %.1f fps (%lld shown, %.1f fps), render %.3f ms/frame, present %.3f ms/frame, "
                "%.0f bytes/frame, %.0f cells changed/frame, %lld dropped\n",
-               (long long)frames_, seconds, seconds > 0 ? double(frames_) / seconds : 0.0, (long long)t.frames,
+               count_of(frames_, "frame").c_str(), seconds, seconds > 0 ? double(frames_) / seconds : 0.0, (long long)t.frames,
                seconds > 0 ? double(t.frames) / seconds : 0.0, render_ms_total_ / n,
                present_ms_total_ / n, double(t.bytes_emitted) / sent, double(t.cells_changed) / sent,
                (long long)t.frames_dropped);
@@ -724,8 +724,8 @@ Command add_demo_command(CLI::App& app) {
                                              "n/p model, m shading, o projection, b backend, t threads, h HUD, "
                                              "space pause, q quit)");
   cmd->add_option("models", o->models, "OBJ files to show (default: the five models of the assets directory: spot, cow, bunny, suzanne, teapot)");
-  cmd->add_option("--fps", o->fps, "Frame rate cap (0 = as fast as the terminal takes frames)")->check(whole_number_in(0, 1000));
-  cmd->add_option("--frames", o->frames, "Quit after N frames and print statistics to stderr")->check(whole_number_in(1, 100000000));
+  cmd->add_option("--fps", o->fps, "Frame rate cap (0 = as fast as the terminal takes frames)")->transform(whole_number_in(0, 1000));
+  cmd->add_option("--frames", o->frames, "Quit after N frames and print statistics to stderr")->transform(whole_number_in(1, 100000000));
   cmd->add_option("--hud", o->hud, "Status line on the top row: on or off")->check(CLI::IsMember({"on", "off"}));
   cmd->add_option("--dump-last-frame", o->dump_last_frame, "Write the rendered pixels of the last presented frame (without the HUD row) to this PNG")
       ->check(kNotEmpty);

@@ -144,9 +144,10 @@ int run_render(RenderOptions& o) {
       return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
     };
     const auto [fastest, slowest] = std::minmax_element(ms.begin(), ms.end());
-    std::fprintf(messages, "%s %dx%d %s, %d threads, tile %d: %d frames, median %.3f ms, min %.3f ms, max %.3f ms\n",
+    std::fprintf(messages, "%s %dx%d %s, %s, tile %d: %s, median %.3f ms, min %.3f ms, max %.3f ms\n",
                 spec ? spec->name.c_str() : o.model.c_str(), width, height, backend_name(renderer.backend()),
-                renderer.threads(), renderer.tile_size_for(width, height), o.frames, median_of(ms), *fastest, *slowest);
+                count_of(renderer.threads(), "thread").c_str(), renderer.tile_size_for(width, height),
+                count_of(o.frames, "frame").c_str(), median_of(ms), *fastest, *slowest);
     // With -v, also each stage's median over the frames (so they need not add up to the frame's median).
     if (o.common.verbose) {
       auto stage_median = [&](double StageTimes::*field) {
@@ -189,9 +190,9 @@ Command add_render_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("render", "Render a canonical scene (SCENES.md) or an OBJ model to PNG");
   cmd->add_option("--scene", o->scene, "Canonical scene: " + canonical_scene_list());
   cmd->add_option("--model", o->model, "An OBJ file, placed, lit and seen as the canonical scenes are");
-  CLI::Option* frame = cmd->add_option("--frame", o->frame, "Frame k: the model turned k degrees about +Y")->check(whole_number_in(0, 1000000));
+  CLI::Option* frame = cmd->add_option("--frame", o->frame, "Frame k: the model turned k degrees about +Y")->transform(whole_number_in(0, 1000000));
   cmd->add_option("--frames", o->frames, "Render frames 0..N-1 and print median/min/max ms per frame (with -v, each stage's median too); the PNG is of frame N-1")
-      ->check(whole_number_in(1, 1000000))
+      ->transform(whole_number_in(1, 1000000))
       ->excludes(frame);
   cmd->add_option("--size", o->size, "Frame size WxH (default: the scene's)")->check(kNotEmpty);
   cmd->add_option("--view", o->view, "What to write: color, depth or overdraw");

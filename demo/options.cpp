@@ -18,7 +18,7 @@ void CommonOptions::add_to(CLI::App& cmd) {
   add_settings_to(cmd);
   cmd.add_option("--backend", backend, "scalar, sse41, avx2, avx512 or auto (the best this CPU has)")
       ->check(CLI::IsMember({"auto", "scalar", "sse41", "avx2", "avx512"}));
-  cmd.add_option("--threads", threads, "Worker threads (0 = every core)")->check(whole_number_in(0, kMaxThreads));
+  cmd.add_option("--threads", threads, "Worker threads (0 = every core)")->transform(whole_number_in(0, kMaxThreads));
   cmd.add_option("--tile-size", tile_size, "Tile side in pixels: 16, 32, 64 or 128 (0 = automatic)")
       ->check(kTileSide);
   cmd.add_flag("-v,--verbose", verbose, "Print the frame statistics and the time of each stage");
@@ -43,9 +43,56 @@ CLI::Validator whole_number_in(long long lo, long long hi) {
           return "'" + s + "' is not a whole number (" + range + ")";
         }
         if (ec == std::errc::result_out_of_range || value < lo || value > hi) return s + " is outside " + range;
+        // Handed on as plain decimal: CLI11's own conversion reads "010" as octal 8.
+        s = std::to_string(value);
         return std::string();
       },
       "INT in [" + std::to_string(lo) + " - " + std::to_string(hi) + "]", "whole number in " + range);
+}
+
+CLI::Validator list_of_items(const CLI::Validator& item) {
+  return CLI::Validator(
+      [item](std::string& s) {
+        std::string joined;
+        std::size_t begin = 0;
+        while (begin <= s.size()) {
+          const std::size_t end = std::min(s.find(',', begin), s.size());
+          std::string one = s.substr(begin, end - begin);
+          one.erase(0, one.find_first_not_of(' '));
+          one.erase(one.find_last_not_of(' ') + 1);
+          begin = end + 1;
+          if (one.empty()) continue;
+          const std::string why = item(one);
+          if (!why.empty()) return why;
+          joined += (joined.empty() ? "" : ",") + one;
+        }
+        if (joined.empty()) return "'" + s + "' is an empty list";
+        s = joined;
+        return std::string();
+      },
+      item.get_description() + "[,...]", "list of " + item.get_name());
+}
+
+std::string count_of(long long n, const std::string& noun) { return std::to_string(n) + " " + noun + (n == 1 ? "" : "s"); }
+
+std::vector<std::string> list_items(const std::vector<std::string>& lists) {
+  std::vector<std::string> items;
+  for (const std::string& list : lists) {
+    std::size_t begin = 0;
+    while (begin <= list.size()) {
+      const std::size_t end = std::min(list.find(',', begin), list.size());
+      std::string one = list.substr(begin, end - begin);
+      begin = end + 1;
+      if (!one.empty() && std::find(items.begin(), items.end(), one) == items.end()) items.push_back(one);
+    }
+  }
+  return items;
+}
+
+std::vector<int> list_numbers(const std::vector<std::string>& lists) {
+  std::vector<int> out;
+  for (const std::string& item : list_items(lists)) out.push_back(std::stoi(item));
+  return out;
 }
 
 const CLI::Validator kTileSide(

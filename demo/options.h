@@ -29,9 +29,22 @@ struct CommonOptions {
 extern const CLI::Validator kNotEmpty;
 
 // For integer options (in place of CLI::Range, whose message for "abc" or "1.5" was "Value abc not in
-// range 0 to 256"): "'abc' is not a whole number (0 to 256)", "300 is outside 0 to 256".
+// range 0 to 256"): "'abc' is not a whole number (0 to 256)", "300 is outside 0 to 256". Decimal only
+// ("010" is 10, "0x10" is refused). A transform: give it with ->transform, not ->check.
 CLI::Validator whole_number_in(long long lo, long long hi);
 extern const CLI::Validator kTileSide;  // 0, 16, 32, 64 or 128, written as such ("016" is refused)
+
+// A comma-separated list option (check's --scene a,b), as ->transform(list_of_items(item)) on a
+// std::vector<std::string> option without a delimiter: each argument's items trimmed of spaces,
+// empty ones dropped, each checked (and normalized) by `item`; a list with no item is refused.
+// (CLI11's own delimiter turned `--scene ,` into no values, and the option then took the next
+// argument, `--backend`, as a scene.) list_items then gives the items of every argument in order,
+// each once; list_numbers the same as numbers (for items list_of_items has checked).
+CLI::Validator list_of_items(const CLI::Validator& item);
+// "1 frame", "2 frames".
+std::string count_of(long long n, const std::string& noun);
+std::vector<std::string> list_items(const std::vector<std::string>& lists);
+std::vector<int> list_numbers(const std::vector<std::string>& lists);
 
 // unlit, flat, gouraud or phong; `otherwise` for any other name (an option left empty).
 ShadingMode shading_mode(const std::string& name, ShadingMode otherwise);

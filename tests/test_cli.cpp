@@ -153,6 +153,14 @@ TEST(Cli, BadNumbers) {
   expect_error(run("render --scene spot-console --tile-size 17"), "--tile-size: '17' is not 0, 16, 32, 64 or 128");
   expect_error(run("check --scene spot-console --threads 1,x"), "--threads: 'x' is not a whole number (1 to 256)");
   expect_error(run("demo --fps 1e3 --frames 1"), "--fps: '1e3' is not a whole number (0 to 1000)");
+  // Decimal only: CLI11 alone read "010" as octal 8 and "0x10" as 16.
+  expect_error(run("render --scene spot-console --frame 0x10"), "'0x10' is not a whole number");
+  TempDir dir;
+  const std::string ten = dir.file("ten.png"), padded = dir.file("padded.png");
+  ASSERT_EQ(run("render --scene spot-console --frame 10 --out '" + ten + "'").code, 0);
+  ASSERT_EQ(run("render --scene spot-console --frame 010 --out '" + padded + "'").code, 0);
+  std::ifstream a(ten, std::ios::binary), b(padded, std::ios::binary);
+  EXPECT_TRUE(std::string(std::istreambuf_iterator<char>(a), {}) == std::string(std::istreambuf_iterator<char>(b), {}));
 }
 
 // --out - (or a path that is stdout's own file) puts the PNG on standard output, and whatever is
