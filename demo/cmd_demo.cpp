@@ -702,7 +702,7 @@ int Demo::run() {
   // it goes now, 200 ms at most, or its answer is not waited for.
   if (term_ && presenter_->has_pending() && !presenter_->flush(kOutFd, 200)) request_withdrawn();
   wait_for_answers();
-  const bool signalled = quit_signalled();
+  const int signalled = quit_signalled() ? term_->quit_signal() : 0;
   if (term_) term_->restore();
   if (!error.empty() || !output_error_.empty()) {
     std::fprintf(stderr, "tilerast: error: %s\n", error.empty() ? output_error_.c_str() : error.c_str());
@@ -710,8 +710,9 @@ int Demo::run() {
   }
   if (o_.frames > 0 || o_.common.verbose) print_statistics(loop_seconds);
   if (signalled && status == 0) {
-    std::fprintf(stderr, "tilerast: stopped by a signal\n");
-    status = 1;
+    // As a shell reports a process the signal ended: 128 + its number (130 for Ctrl-C).
+    std::fprintf(stderr, "tilerast: stopped by a signal (%s)\n", strsignal(signalled));
+    status = 128 + signalled;
   }
   return status;
 }

@@ -195,8 +195,8 @@ class TerminalRestore : public ::testing::Test {
 TEST_F(TerminalRestore, Sighup) {
   REQUIRE_TMUX();
   signal_case(SIGHUP);
-  // Graceful: the loop ends, restores and says why.
-  EXPECT_EQ(exit_status(), 1) << err();
+  // Graceful: the loop ends, restores and says why, and exits as the signal would have.
+  EXPECT_EQ(exit_status(), 128 + SIGHUP) << err();
   EXPECT_NE(err().find("stopped by a signal"), std::string::npos) << err();
 }
 
@@ -204,6 +204,14 @@ TEST_F(TerminalRestore, Sigquit) {
   REQUIRE_TMUX();
   signal_case(SIGQUIT);
   EXPECT_EQ(exit_status(), 128 + SIGQUIT) << "restore, then die of the signal; stderr: " << err();
+}
+
+// Any signal that ends the process by default, not only the usual ones (SIGUSR1 and SIGALRM had
+// left the terminal raw, in the alternate screen).
+TEST_F(TerminalRestore, UncommonFatalSignalsRestoreToo) {
+  REQUIRE_TMUX();
+  signal_case(SIGUSR1);
+  EXPECT_EQ(exit_status(), 128 + SIGUSR1) << err();
 }
 
 TEST_F(TerminalRestore, ExceptionInTheLoopPrintsTheErrorOnTheMainScreen) {

@@ -207,9 +207,14 @@ static_assert(std::atomic<int>::is_always_lock_free, "signal handlers need lock-
 SignalState g_state;
 bool g_atexit_registered = false;
 
-constexpr int kDeathSignals[] = {SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT};
-constexpr int kHandledSignals[] = {SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGSEGV, SIGBUS, SIGFPE, SIGILL,
-                                   SIGABRT, SIGTSTP, SIGCONT, SIGWINCH, SIGPIPE};
+// Every signal whose default action ends the process (SIGKILL aside) restores the terminal first:
+// a stray SIGUSR1 or SIGALRM had left it raw, in the alternate screen, with the cursor hidden.
+constexpr int kDeathSignals[] = {SIGINT,  SIGTERM, SIGHUP,  SIGQUIT, SIGSEGV,   SIGBUS,  SIGFPE,    SIGILL,
+                                 SIGABRT, SIGUSR1, SIGUSR2, SIGALRM, SIGTRAP,   SIGXCPU, SIGXFSZ,   SIGSYS,
+                                 SIGVTALRM, SIGPROF, SIGPWR, SIGSTKFLT};
+constexpr int kHandledSignals[] = {SIGINT,  SIGTERM, SIGHUP,  SIGQUIT,   SIGSEGV, SIGBUS,  SIGFPE,    SIGILL,
+                                   SIGABRT, SIGUSR1, SIGUSR2, SIGALRM,   SIGTRAP, SIGXCPU, SIGXFSZ,   SIGSYS,
+                                   SIGVTALRM, SIGPROF, SIGPWR, SIGSTKFLT, SIGTSTP, SIGCONT, SIGWINCH, SIGPIPE};
 constexpr int kNumHandled = sizeof(kHandledSignals) / sizeof(kHandledSignals[0]);
 struct sigaction g_previous[kNumHandled];
 
@@ -278,7 +283,7 @@ void enter_now() {
 void on_death_signal(int sig) {
   const int saved_errno = errno;
   if (g_state.graceful_quit && (sig == SIGINT || sig == SIGTERM || sig == SIGHUP)) {
-    g_state.quit = 1;
+    g_state.quit = sig;
     errno = saved_errno;
     return;
   }
@@ -369,6 +374,13 @@ void install_handlers() {
     bool death = false;
     for (int d : kDeathSignals) death |= d == sig;
     if (death) {
+      // A signal the program ignores (main ignores SIGXFSZ, so that a write past the file size
+      // limit fails with EFBIG) stays ignored.
+      struct sigaction now {};
+      if (::sigaction(sig, nullptr, &now) == 0 && now.sa_handler == SIG_IGN) {
+        g_previous[i] = now;
+        continue;
+      }
       sa.sa_handler = on_death_signal;
       sa.sa_flags = SA_RESETHAND | SA_ONSTACK;
       // A second fatal signal while restoring would interrupt the restore string.
@@ -533,5 +545,6 @@ bool Terminal::needs_repaint() {
 }
 
 bool Terminal::quit_requested() const { return g_state.quit != 0; }
+int Terminal::quit_signal() const { return g_state.quit; }
 
 }  // namespace tr

@@ -126,6 +126,7 @@ class Terminal {
   bool resized();        // SIGWINCH: query size() and resize the frame
   bool needs_repaint();  // SIGCONT: the screen content is lost, invalidate the presenter
   bool quit_requested() const;
+  int quit_signal() const;  // the signal quit_requested() stands for (SIGINT, SIGTERM or SIGHUP), or 0
 
   std::string_view enter_string() const { return enter_; }
   std::string_view restore_string() const { return restore_; }
