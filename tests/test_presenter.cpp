@@ -682,9 +682,33 @@ TEST(Terminal, DecodesKeys) {
 
 TEST(Terminal, LoneEscapeAndSplitSequences) {
   InputDecoder d;
-  auto ev = decode_all(d, "\x1b");
+  // A lone ESC waits for what may follow it; with nothing more it is the Escape key.
+  EXPECT_TRUE(decode_all(d, "\x1b").empty());
+  ASSERT_TRUE(d.holds_escape());
+  InputEvent esc[4];
+  ASSERT_EQ(d.finish_escape(esc, 4), 1);
+  EXPECT_EQ(esc[0].key, Key::Escape);
+  EXPECT_FALSE(d.holds_escape());
+  // An arrow cut right after its ESC (a burst of held keys, read 512 bytes at a time) is an arrow.
+  EXPECT_TRUE(decode_all(d, "\x1b[A\x1b").size() == 1);
+  auto ev = decode_all(d, "[Bq");
+  ASSERT_EQ(ev.size(), 2u);
+  EXPECT_EQ(ev[0].key, Key::Down);
+  EXPECT_EQ(ev[1].ch, 'q');
+  // Alt+key is skipped; two ESC presses are an Escape, then a lone ESC that waits.
+  ev = decode_all(d, "\x1bxw\x1b\x1b");
+  ASSERT_EQ(ev.size(), 2u);
+  EXPECT_EQ(ev[0].ch, 'w');
+  EXPECT_EQ(ev[1].key, Key::Escape);
+  EXPECT_TRUE(d.holds_escape());
+  ASSERT_EQ(d.finish_escape(esc, 4), 1);
+  // A broken sequence and a control key before a lone ESC, in one carried read.
+  EXPECT_TRUE(decode_all(d, "\x1b[").empty());
+  ev = decode_all(d, "\x01\x1b");
   ASSERT_EQ(ev.size(), 1u);
-  EXPECT_EQ(ev[0].key, Key::Escape);
+  EXPECT_EQ(ev[0].key, Key::Ctrl);
+  EXPECT_TRUE(d.holds_escape());
+  ASSERT_EQ(d.finish_escape(esc, 4), 1);
   // A sequence cut by the read boundary is completed by the next read, not taken as Esc.
   EXPECT_TRUE(decode_all(d, "x\x1b[").size() == 1);
   ev = decode_all(d, "Aq");
@@ -846,6 +870,43 @@ TEST(Terminal, ABurstOfInputLosesNoEvent) {
   EXPECT_EQ(keys, 3000 - 4);
   EXPECT_EQ(answers, 4);
   EXPECT_GT(calls, 2);
+}
+
+// Held arrow keys arrive faster than they are read: 400 of them are 1,200 bytes, read 512 at a
+// time, so reads end inside sequences, right after an ESC too. Every one is an arrow (an ESC at
+// the end of a read had been the Escape key, and quit the demo); a lone ESC is Escape once nothing
+// follows it.
+TEST(Terminal, HeldArrowKeysAreNeverEscape) {
+  Pty pty;
+  ASSERT_GE(pty.slave, 0);
+  Terminal term({.in_fd = pty.slave, .out_fd = pty.slave});
+  pty.read_master();
+  std::string burst;
+  for (int i = 0; i < 400; ++i) burst += "\x1b[A";
+  ASSERT_EQ(::write(pty.master, burst.data(), burst.size()), static_cast<ssize_t>(burst.size()));
+  int ups = 0, escapes = 0;
+  for (int idle = 0; idle < 10 && ups < 400;) {
+    pollfd pfd{pty.slave, POLLIN, 0};
+    ::poll(&pfd, 1, 50);
+    const auto ev = term.poll_input();
+    idle = ev.empty() ? idle + 1 : 0;
+    for (const InputEvent& e : ev) {
+      ups += e.key == Key::Up;
+      escapes += e.key == Key::Escape;
+    }
+  }
+  EXPECT_EQ(ups, 400);
+  EXPECT_EQ(escapes, 0);
+  ASSERT_EQ(::write(pty.master, "\x1b", 1), 1);
+  std::vector<InputEvent> got;
+  for (int tries = 0; tries < 20 && got.empty(); ++tries) {
+    pollfd pfd{pty.slave, POLLIN, 0};
+    ::poll(&pfd, 1, 50);
+    const auto ev = term.poll_input();
+    got.assign(ev.begin(), ev.end());
+  }
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].key, Key::Escape);
 }
 
 // Runs body in a child that owns a Terminal on the pty; returns the wait status.

@@ -59,7 +59,7 @@ bool parse_mouse_params(const char* p, const char* end, int v[3]) {
 
 }  // namespace
 
-std::size_t InputDecoder::decode_one(const char* d, std::size_t n, bool end_of_read, InputEvent* out, int& count,
+std::size_t InputDecoder::decode_one(const char* d, std::size_t n, InputEvent* out, int& count,
                                      int max) {
   auto emit = [&](const InputEvent& e) {
     if (count < max) out[count++] = e;
@@ -73,11 +73,10 @@ std::size_t InputDecoder::decode_one(const char* d, std::size_t n, bool end_of_r
     }  // DEL and non-ASCII bytes mean nothing to the viewer
     return 1;
   }
-  if (n == 1) {
-    if (!end_of_read) return 0;
-    emit({Key::Escape});
-    return 1;
-  }
+  // A lone ESC waits: it is the Escape key only if nothing follows it soon (finish_escape). Taken as
+  // Escape at the end of a read, the first byte of an arrow cut by the read's 512-byte boundary
+  // had quit the demo in a burst of held keys.
+  if (n == 1) return 0;
   if (d[1] == 'O') {  // SS3: arrows when the application cursor mode (DECCKM) is on
     if (n < 3) return 0;
     switch (d[2]) {
@@ -89,7 +88,11 @@ std::size_t InputDecoder::decode_one(const char* d, std::size_t n, bool end_of_r
     }
     return 3;
   }
-  if (d[1] != '[') {  // ESC then something else (Alt+key, or two ESC presses): the ESC is a key
+  if (d[1] != '[') {
+    // Alt+key is ESC and the key: nothing the viewer uses (it had quit as Escape). ESC and then
+    // anything else (another ESC, a control key): the first ESC was the Escape key.
+    const unsigned char next = static_cast<unsigned char>(d[1]);
+    if (next >= 0x20 && next < 0x7f) return 2;
     emit({Key::Escape});
     return 1;
   }
@@ -140,30 +143,40 @@ std::size_t InputDecoder::decode_one(const char* d, std::size_t n, bool end_of_r
   return i + 1;
 }
 
+bool InputDecoder::holds_escape() const { return carry_len_ == 1 && carry_[0] == kEsc; }
+
+int InputDecoder::finish_escape(InputEvent* out, int max) {
+  if (!holds_escape() || max < 1) return 0;
+  carry_len_ = 0;
+  out[0] = {Key::Escape};
+  return 1;
+}
+
 int InputDecoder::decode(const char* data, std::size_t n, InputEvent* out, int max) {
   int count = 0;
   std::size_t pos = 0;
   // Finish a sequence cut off by the previous read, one byte at a time.
   while (carry_len_ > 0 && pos < n) {
     carry_[carry_len_++] = data[pos++];
-    const std::size_t used = decode_one(carry_, carry_len_, pos == n, out, count, max);
+    const std::size_t used = decode_one(carry_, carry_len_, out, count, max);
     if (used == carry_len_) {
       carry_len_ = 0;
     } else if (used > 0) {  // a broken sequence: decode the rest of the carried bytes normally
-      const std::size_t rest = carry_len_ - used;
-      std::memmove(carry_, carry_ + used, rest);
-      carry_len_ = rest;
-      if (carry_[0] != kEsc) {
-        std::size_t k = 0;
-        while (k < carry_len_) k += decode_one(carry_ + k, carry_len_ - k, true, out, count, max);
-        carry_len_ = 0;
+      // (What is left of it that is itself incomplete, such as a lone ESC, stays carried.)
+      std::size_t k = used;
+      while (k < carry_len_) {
+        const std::size_t u = decode_one(carry_ + k, carry_len_ - k, out, count, max);
+        if (u == 0) break;
+        k += u;
       }
+      std::memmove(carry_, carry_ + k, carry_len_ - k);
+      carry_len_ -= k;
     } else if (carry_len_ == kMaxCarry) {
       carry_len_ = 0;
     }
   }
   while (pos < n) {
-    const std::size_t used = decode_one(data + pos, n - pos, true, out, count, max);
+    const std::size_t used = decode_one(data + pos, n - pos, out, count, max);
     if (used == 0) {
       const std::size_t rest = n - pos;
       if (rest < kMaxCarry) {
@@ -527,7 +540,14 @@ std::span<const InputEvent> Terminal::poll_input() {
     const int room = InputDecoder::kMaxEvents - count - static_cast<int>(InputDecoder::kMaxCarry);
     if (room <= 0) break;
     pollfd pfd{options_.in_fd, POLLIN, 0};
-    if (::poll(&pfd, 1, 0) <= 0 || !(pfd.revents & POLLIN)) break;
+    if (::poll(&pfd, 1, 0) <= 0 || !(pfd.revents & POLLIN)) {
+      // A lone ESC last: the rest of its sequence is nearly always queued already (it was cut by a
+      // read's size); if nothing comes within kEscapeWaitMs, it was the Escape key.
+      if (!decoder_.holds_escape()) break;
+      if (::poll(&pfd, 1, kEscapeWaitMs) > 0 && (pfd.revents & POLLIN)) continue;
+      count += decoder_.finish_escape(events_ + count, InputDecoder::kMaxEvents - count);
+      break;
+    }
     const ssize_t n = ::read(options_.in_fd, buf, std::min(sizeof(buf), static_cast<std::size_t>(room)));
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) break;

@@ -59,18 +59,26 @@ struct InputEvent {
 // Turns terminal input bytes into events: CSI and SS3 arrows (with or without modifiers), SGR
 // (1006) mouse reports, status reports (ESC[0n), printable and control bytes. Other escape
 // sequences are skipped whole.
+// How long a lone ESC waits for the rest of a sequence before it is the Escape key. Over ssh and
+// tmux a key's sequence arrives whole; a read cuts one only at its size, with the rest already
+// queued. (ncurses waits ESCDELAY, 1 s by default; vim's ttimeoutlen is commonly 50-100 ms.)
+inline constexpr int kEscapeWaitMs = 25;
+
 class InputDecoder {
  public:
   static constexpr int kMaxEvents = 1024;  // what Terminal::poll_input returns at most a call
   static constexpr std::size_t kMaxCarry = 64;  // bytes of a sequence cut off by the end of a read
   // Decodes the bytes of one read(). A sequence cut off at the end of the read is kept and
-  // completed by the next call, except a lone ESC, which is the Escape key. Returns the number
-  // of events stored in out (at most max; further events of this read are lost).
+  // completed by the next call; so is a lone ESC, which is the Escape key only once finish_escape
+  // says nothing followed it. Returns the number of events stored in out (at most max; further
+  // events of this read are lost). ESC and a printable key (Alt+key) are skipped.
   int decode(const char* data, std::size_t n, InputEvent* out, int max);
+  bool holds_escape() const;                    // the bytes kept are a lone ESC
+  int finish_escape(InputEvent* out, int max);  // if so, emits it as Escape (returns 1) and forgets it
 
  private:
   // Decodes one complete item at data[0..n); returns the bytes used, 0 if it is incomplete.
-  std::size_t decode_one(const char* data, std::size_t n, bool end_of_read, InputEvent* out, int& count, int max);
+  std::size_t decode_one(const char* data, std::size_t n, InputEvent* out, int& count, int max);
   char carry_[kMaxCarry];
   std::size_t carry_len_ = 0;
   bool dragging_ = false;
