@@ -379,10 +379,12 @@ void Demo::resize_frames() {
   if (ts && tty_) screen_px_ = TerminalSize{ts->cols, ts->rows * px_per_row};
   if (!fixed_size_) {
     const TerminalSize cells = ts.value_or(TerminalSize{kFallbackCols, kFallbackRows});
-    w = cells.cols;
+    // A terminal wider or taller than a frame can be (9000 columns) gets the largest frame, shown
+    // clipped to it (it had ended the demo with the frame size's error).
+    w = std::min(cells.cols, kMaxFrameSide);
     // A terminal of one row has no room for the HUD: the image gets the row.
     if (cells.rows < 2) hud_px = 0;
-    h = std::max(1, cells.rows * px_per_row - hud_px);
+    h = std::clamp(cells.rows * px_per_row - hud_px, 1, kMaxFrameSide);
   }
   for (FrameSlot& s : slots_) s.resize(w, h, hud_px);
   last_presented_ = nullptr;

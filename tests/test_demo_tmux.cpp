@@ -272,6 +272,23 @@ TEST_F(DemoTmux, ClipsAFrameLargerThanThePaneAndReadsKeysWithoutStdin) {
   EXPECT_EQ(trim(read_text(rc)), "0") << read_text(dir_ + "/err");
 }
 
+// A terminal wider than the largest frame (9000 columns) gets the largest frame, clipped to it; it
+// had ended the demo with "frame size 9000x... is outside 1x1 .. 8192x8192".
+TEST_F(DemoTmux, ATerminalWiderThanAFrameCanBeGetsTheLargestFrame) {
+  if (!have_tmux()) GTEST_SKIP() << "tmux is not on PATH";
+  const std::string png = dir_ + "/last.png", rc = dir_ + "/rc";
+  new_session("wide", 9000, 6,
+              demo() + " --frames 3 --hud off --fps 0 --dump-last-frame " + png + " --color truecolor --backend avx2 2>" + dir_ +
+                  "/err; echo \\$? > " + rc + "; sleep 30");
+  ASSERT_TRUE(wait_until([&] { return exists(rc) && !trim(read_text(rc)).empty(); }, 20000)) << read_text(dir_ + "/err");
+  EXPECT_EQ(trim(read_text(rc)), "0") << read_text(dir_ + "/err");
+  int w = 0, h = 0;
+  std::vector<uint32_t> frame;
+  ASSERT_TRUE(wait_for_png(png, frame, w, h)) << read_text(dir_ + "/err");
+  EXPECT_EQ(w, kMaxFrameSide);
+  EXPECT_EQ(h, 12);
+}
+
 // A resize while the demo is stopped (Ctrl-Z) goes to the shell; after fg the demo lays its frames
 // out for the new size (it had gone on drawing rows of the old width, each one wrapping).
 TEST_F(DemoTmux, LaysOutAgainAfterAResizeWhileStopped) {
