@@ -520,13 +520,15 @@ void Demo::hold_last_frame() {
 }
 
 // Answers that arrived after the terminal was given back would be typed into the shell (as "^[[0n"),
-// so the demo waits for those still on their way, a second at most (also after SIGINT or SIGTERM:
+// so the demo waits for those still on their way, up to the flow's stall limit (also after SIGINT or SIGTERM:
 // Ctrl-C is a usual way to quit; after SIGHUP the terminal is gone and the poll says so). A
 // terminal that has not answered yet (the demo quit within its first frames, or it never answers)
 // is given 200 ms.
 void Demo::wait_for_answers() {
   if (!term_) return;
-  const auto give_up = Clock::now() + (flow_.answering() ? std::chrono::milliseconds(1000) : std::chrono::milliseconds(200));
+  // (On a slow link the answers take as long as its round trips: the flow's stall limit, a second
+  // or four round trips, up to 8 s. Waiting a second had left them typed into the shell.)
+  const auto give_up = Clock::now() + (flow_.answering() ? flow_.stall_limit() : std::chrono::milliseconds(200));
   while (flow_.unanswered() > 0 && Clock::now() < give_up) {
     pollfd pfd{in_fd_, POLLIN, 0};
     if (::poll(&pfd, 1, 20) > 0 && (pfd.revents & (POLLHUP | POLLERR | POLLNVAL)) && !(pfd.revents & POLLIN)) break;

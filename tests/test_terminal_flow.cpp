@@ -12,16 +12,52 @@ namespace {
 using namespace std::chrono_literals;
 using Clock = TerminalFlow::Clock;
 
-TEST(TerminalFlow, HoldsNothingBackUntilTheTerminalAnswers) {
+// Before the first answer two frames go, then wait for it: kFirstAnswerWait at most, after which
+// nothing is held back for a terminal that does not answer.
+TEST(TerminalFlow, WaitsForTheFirstAnswerThenHoldsNothingBackIfNoneComes) {
   TerminalFlow f;
   const Clock::time_point t0{};
+  EXPECT_TRUE(f.may_send(t0, 16ms));
+  f.sent(t0);
+  EXPECT_TRUE(f.may_send(t0 + 1ms, 16ms));
+  f.sent(t0 + 1ms);
+  EXPECT_FALSE(f.may_send(t0 + 2ms, 16ms));
+  EXPECT_FALSE(f.may_send(t0 + TerminalFlow::kFirstAnswerWait - 1ms, 16ms));
+  const Clock::time_point t1 = t0 + TerminalFlow::kFirstAnswerWait;
   for (int i = 0; i < 200; ++i) {  // more than it remembers: the oldest are forgotten
-    EXPECT_TRUE(f.may_send(t0 + i * 1ms, 16ms));
-    f.sent(t0 + i * 1ms);
+    EXPECT_TRUE(f.may_send(t1 + i * 1ms, 16ms));
+    f.sent(t1 + i * 1ms);
   }
   EXPECT_FALSE(f.answering());
   EXPECT_EQ(f.unanswered(), TerminalFlow::kCapacity);
   EXPECT_EQ(f.min_round_trip(), Clock::duration::zero());
+  // A first answer that does come, late, starts the flow.
+  TerminalFlow g;
+  g.sent(t0);
+  g.sent(t0 + 16ms);
+  EXPECT_FALSE(g.may_send(t0 + 1s, 16ms));
+  g.answered(t0 + 1500ms);
+  EXPECT_TRUE(g.answering());
+  EXPECT_TRUE(g.may_send(t0 + 1500ms, 16ms));
+}
+
+// Frames queued on a link slower than the frame rate: the time between their answers is what the
+// link takes a frame, and it counts in place of the period (60 fps over a link taking 250 ms a
+// frame with a 500 ms round trip: 2 + 2 frames on their way, not 2 + 31).
+TEST(TerminalFlow, ASlowLinkCountsFramesAtItsOwnPace) {
+  const Clock::time_point t0{};
+  TerminalFlow f;
+  f.sent(t0);
+  f.sent(t0 + 16ms);
+  f.answered(t0 + 500ms);
+  for (int i = 0; i < 8; ++i) {  // each queued behind the one before
+    f.sent(t0 + 500ms + i * 1ms);
+    f.answered(t0 + 750ms + i * 250ms);
+  }
+  int sent = 0;
+  const Clock::time_point t = t0 + 3s;
+  while (f.may_send(t, 16ms) && sent < 40) f.sent(t), ++sent;
+  EXPECT_EQ(f.unanswered(), 4);
 }
 
 // A fast terminal (answers within a frame) is never waited for; a slow link's frames are held to
@@ -88,6 +124,27 @@ TEST(TerminalFlow, WritesOffUnansweredFramesAfterAStall) {
   f.answered(t0 + 2s);
   EXPECT_EQ(f.unanswered(), 0);
   EXPECT_EQ(f.min_round_trip(), 1ms);
+}
+
+// On a slow link (answers 2 s after their frames) frames are held back for four round trips, not
+// one second: written off every second, they had piled up seconds deep.
+TEST(TerminalFlow, TheStallLimitGrowsWithTheRoundTrip) {
+  const Clock::time_point t0{};
+  TerminalFlow f;
+  EXPECT_EQ(f.stall_limit(), TerminalFlow::kStall);
+  f.sent(t0);
+  f.answered(t0 + 2s);
+  EXPECT_EQ(f.last_round_trip(), 2s);
+  EXPECT_EQ(f.stall_limit(), 8s);
+  int sent = 0;  // (at 1 fps: 2 + 2 frames on their way)
+  while (f.may_send(t0 + 2s, 1s) && sent < 10) f.sent(t0 + 2s), ++sent;
+  EXPECT_EQ(sent, 4);
+  EXPECT_FALSE(f.may_send(t0 + 2s + 8s - 1ms, 1s));
+  EXPECT_TRUE(f.may_send(t0 + 2s + 8s, 1s));
+  // Capped: a terminal that took a minute once is written off after kMaxStall.
+  f.sent(t0 + 10s);
+  f.answered(t0 + 70s);
+  EXPECT_EQ(f.stall_limit(), TerminalFlow::kMaxStall);
 }
 
 // A request counted before its frame's write and taken back when the frame did not go (dropped,

@@ -23,7 +23,14 @@ void TerminalFlow::answered(Clock::time_point t) {
   const std::lock_guard<std::mutex> lock(mutex_);
   if (count_ == 0) return;  // (written off after a stall, or an answer to someone else's request)
   const Clock::duration round_trip = t - sent_at_[first_];
+  // A frame sent before the answer to the one ahead of it came queued behind that one on the link:
+  // the time between the two answers is what the link took to carry it.
+  if (answering_ && sent_at_[first_] < last_answer_) {
+    const Clock::duration gap = t - last_answer_;
+    link_time_ = link_time_ == Clock::duration::zero() ? gap : (3 * link_time_ + gap) / 4;
+  }
   min_round_trip_ = answering_ ? std::min(min_round_trip_, round_trip) : round_trip;
+  last_round_trip_ = round_trip;
   answering_ = true;
   last_answer_ = t;
   first_ = (first_ + 1) % kCapacity;
@@ -32,13 +39,24 @@ void TerminalFlow::answered(Clock::time_point t) {
 
 bool TerminalFlow::may_send(Clock::time_point now, Clock::duration period) {
   const std::lock_guard<std::mutex> lock(mutex_);
-  if (!answering_) return true;
-  const Clock::duration step = std::max<Clock::duration>(period, std::chrono::milliseconds(1));
+  if (!answering_) {
+    // Before the first answer: two frames, then wait for it (on a slow link the first frame, the
+    // whole screen, takes seconds, and the frames sent meanwhile had queued seconds deep), for
+    // kFirstAnswerWait at most; a terminal that has not answered by then is taken not to, and
+    // nothing is held back for it.
+    if (silent_ || count_ < 2) return true;
+    if (now - sent_at_[first_] < kFirstAnswerWait) return false;
+    silent_ = true;
+    return true;
+  }
+  // Frames are counted at the frame period, or at the time the link takes to carry one if that is
+  // longer: on a slow link more frames on their way only queue.
+  const Clock::duration step = std::max({period, link_time_, Clock::duration(std::chrono::milliseconds(1))});
   const int64_t limit = 2 + min_round_trip_ / step;
   if (count_ < limit) return true;
-  // Frames are waiting: write them off if the terminal has gone quiet for kStall since it last
-  // answered (or since the oldest of them went, if that is later).
-  if (now - std::max(last_answer_, sent_at_[first_]) < kStall) return false;
+  // Frames are waiting: write them off if the terminal has gone quiet for the stall limit since it
+  // last answered (or since the oldest of them went, if that is later).
+  if (now - std::max(last_answer_, sent_at_[first_]) < stall_limit_locked()) return false;
   count_ = 0;
   last_answer_ = now;
   return true;
@@ -62,6 +80,20 @@ bool TerminalFlow::answering() const {
 TerminalFlow::Clock::duration TerminalFlow::min_round_trip() const {
   const std::lock_guard<std::mutex> lock(mutex_);
   return min_round_trip_;
+}
+
+TerminalFlow::Clock::duration TerminalFlow::last_round_trip() const {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  return last_round_trip_;
+}
+
+TerminalFlow::Clock::duration TerminalFlow::stall_limit() const {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  return stall_limit_locked();
+}
+
+TerminalFlow::Clock::duration TerminalFlow::stall_limit_locked() const {
+  return std::clamp<Clock::duration>(4 * last_round_trip_, kStall, kMaxStall);
 }
 
 }  // namespace tr

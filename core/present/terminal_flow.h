@@ -6,10 +6,15 @@
 // (ConsolePresenter::Options::status_requests), which the terminal answers, in order, once it has
 // read that frame; a frame goes only while fewer than
 //     2 + (the shortest round trip seen) / (the frame period)
-// are unanswered: enough to keep the link busy at the frame rate when it can carry it, and no
-// more than a frame or two queued when it cannot. Until the terminal first answers (one that never
-// does, or a pipe), nothing is held back. If answers stop (none for kStall with frames waiting),
-// the unanswered frames are written off so that the picture keeps moving.
+// are unanswered (or, where the link takes longer than a period to carry a frame, that time in
+// place of the period): enough to keep the link busy at the frame rate when it can carry it, and
+// no more than a frame or two queued when it cannot. Until the terminal first answers, two frames
+// go and then wait for it, kFirstAnswerWait at most; one that has not answered by then (it never
+// does) has nothing held back. If answers stop (none for stall_limit() with frames
+// waiting), the unanswered frames are written off so that the picture keeps moving. The limit is
+// kStall or four times the last round trip, whichever is longer (at most kMaxStall): on a link
+// whose frames take 2 s to arrive, a fixed second wrote them off one after another, and seconds of
+// frames piled up again.
 #include <chrono>
 #include <cstdint>
 #include <mutex>
@@ -20,6 +25,8 @@ class TerminalFlow {
  public:
   using Clock = std::chrono::steady_clock;
   static constexpr auto kStall = std::chrono::seconds(1);
+  static constexpr auto kMaxStall = std::chrono::seconds(8);
+  static constexpr auto kFirstAnswerWait = std::chrono::seconds(2);
   static constexpr int kCapacity = 64;  // requests remembered; beyond, the oldest are forgotten
 
   // A frame ending with a status request is about to be written (from any thread). Counted before
@@ -41,13 +48,18 @@ class TerminalFlow {
   int unanswered() const;
   bool answering() const;                  // the terminal has answered at least once
   Clock::duration min_round_trip() const;  // zero until then
+  Clock::duration last_round_trip() const;  // of the latest answer; zero until then
+  Clock::duration stall_limit() const;      // see above
 
  private:
+  Clock::duration stall_limit_locked() const;
   mutable std::mutex mutex_;
   Clock::time_point sent_at_[kCapacity];
   int first_ = 0, count_ = 0;  // the unanswered requests, oldest first, in a ring
   bool answering_ = false;
-  Clock::duration min_round_trip_{};
+  bool silent_ = false;  // no answer within kFirstAnswerWait: nothing held back
+  Clock::duration min_round_trip_{}, last_round_trip_{};
+  Clock::duration link_time_{};  // what the link takes to carry a frame, from queued frames' answers
   Clock::time_point last_answer_{};
 };
 
