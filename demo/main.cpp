@@ -1,7 +1,9 @@
 // tilerast: render (to PNG), demo (in the terminal), check (every backend against the scalar
 // reference), info (CPU and backend).
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <exception>
 
 #include "commands.h"
@@ -44,7 +46,15 @@ int main(int argc, char** argv) {
   }
   try {
     for (auto& [sub, run] : commands) {
-      if (sub->parsed()) return run();
+      if (!sub->parsed()) continue;
+      const int status = run();
+      // What was printed must have reached standard output (a full disk, a closed descriptor): the
+      // report of a check that cannot be read is no report. check's errors are 2, as cmp's.
+      if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+        std::fprintf(stderr, "tilerast: error: writing to standard output: %s\n", std::strerror(errno));
+        if (status == 0) return sub->get_name() == "check" ? 2 : 1;
+      }
+      return status;
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tilerast: error: %s\n", e.what());

@@ -143,6 +143,21 @@ TEST(Cli, BadSizes) {
   EXPECT_EQ(h, 48u);
 }
 
+// Output that does not reach standard output (a full disk, a closed descriptor) is an error: check
+// exits 2 (as cmp does), the others 1. All had exited 0.
+TEST(Cli, UnwrittenStandardOutputIsAnError) {
+  const std::string bin = std::string("'") + TILERAST_BINARY + "'";
+  const std::string check = bin + " check --scene spot-console --frame 0 --threads 1 --tile-size 16";
+  for (const std::string& to : {std::string(">&-"), std::string("> /dev/full")}) {
+    if (to == "> /dev/full" && !fs::exists("/dev/full")) continue;
+    const Result c = shell("(" + check + " " + to + ") 2>&1");
+    EXPECT_EQ(c.code, 2) << to << ": " << c.out;
+    EXPECT_NE(c.out.find("tilerast: error: writing to standard output: "), std::string::npos) << c.out;
+    const Result i = shell("(" + bin + " info " + to + ") 2>&1");
+    EXPECT_EQ(i.code, 1) << to << ": " << i.out;
+  }
+}
+
 // A number option names what is wrong with its value (CLI11's range check had said "Value abc not in
 // range 0 to 256" of what is no number at all).
 TEST(Cli, BadNumbers) {
