@@ -719,6 +719,19 @@ TEST(PipelineCanonicalScenes, SameBytesForAnyThreadCountAndTileSize) {
   }
 }
 
+// Frame k is the model turned k degrees, so frames 360 apart are the same picture, byte for byte
+// (the angle had been k as a float: frame 36010 differed from frame 10 in 22 pixels).
+TEST(PipelineCanonicalScenes, FramesAWholeTurnApartAreTheSame) {
+  Framebuffer ref(240, 134);
+  render(builder().build(*find_scene("spot-console"), 10), settings(ShadingMode::Phong, CullMode::Back), ref, 1, 0);
+  for (const int frame : {370, 36010, 1000090}) {
+    Framebuffer fb(240, 134);
+    render(builder().build(*find_scene("spot-console"), frame), settings(ShadingMode::Phong, CullMode::Back), fb, 1, 0);
+    std::string where;
+    EXPECT_TRUE(test::same_buffers(ref, fb, &where)) << "frame " << frame << ": " << where;
+  }
+}
+
 TEST(PipelineCanonicalScenes, AllFiveRenderWithPlausibleStats) {
   const uint64_t triangles[] = {69451, 5856, 5856, 1048576, 128};
   int i = 0;

@@ -88,7 +88,9 @@ Scene SceneBuilder::orbit_scene(const Model& m, int frame, int width, int height
   scene.lights = canonical_lights();
   ModelInstance inst;
   inst.model = &m;
-  inst.transform.rotation_deg = {0.0f, static_cast<float>(frame), 0.0f};
+  // k degrees, as k mod 360: the same turn, exactly (frame 36010 had drifted from frame 10 by 22
+  // pixels through the float angle's rounding).
+  inst.transform.rotation_deg = {0.0f, static_cast<float>((frame % 360 + 360) % 360), 0.0f};
   scene.instances.push_back(inst);
   return scene;
 }
