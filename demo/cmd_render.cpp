@@ -1,4 +1,5 @@
 // `tilerast render`: one canonical scene (or any OBJ) to PNG, or N frames timed.
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -169,7 +170,19 @@ int run_render(RenderOptions& o) {
   if (o.common.verbose) print_stats(stats, messages);
 
   if (o.frames > 0 && o.out.empty()) return 0;
-  if (o.out.empty()) o.out = (spec ? spec->name : std::string("model")) + "-frame" + std::to_string(o.frame) + ".png";
+  if (o.out.empty()) {
+    o.out = (spec ? spec->name : std::string("model")) + "-frame" + std::to_string(o.frame) +
+            (o.view == "color" ? "" : "-" + o.view) + ".png";
+  }
+  // The PNG would replace the model it was rendered from (the same file, by any name).
+  if (!spec) {
+    struct stat model_st, out_st;
+    const std::string& source = builder.model_file(o.model).source;
+    if (::stat(source.c_str(), &model_st) == 0 && ::stat(o.out.c_str(), &out_st) == 0 && model_st.st_dev == out_st.st_dev &&
+        model_st.st_ino == out_st.st_ino) {
+      throw std::invalid_argument("--out " + o.out + " is the model " + source + "; not overwritten");
+    }
+  }
   std::string summary;
   if (o.view == "color") {
     write_png(o.out, fb.view());
@@ -196,7 +209,10 @@ Command add_render_command(CLI::App& app) {
       ->excludes(frame);
   cmd->add_option("--size", o->size, "Frame size WxH (default: the scene's)")->check(kNotEmpty);
   cmd->add_option("--view", o->view, "What to write: color, depth or overdraw");
-  cmd->add_option("--out", o->out, "PNG file to write (- for standard output)")->check(kNotEmpty);
+  cmd->add_option("--out", o->out,
+                  "PNG file to write (- for standard output; default: SCENE-frameK.png, or model-frameK.png, with -depth "
+                  "or -overdraw for those views, in the working directory; with --frames, none unless given)")
+      ->check(kNotEmpty);
   o->common.add_to(*cmd);
   return [o] { return run_render(*o); };
 }

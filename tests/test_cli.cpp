@@ -158,6 +158,28 @@ TEST(Cli, UnwrittenStandardOutputIsAnError) {
   }
 }
 
+// The default PNG's name says the view (a depth render had replaced the colour one of the same
+// frame), and a PNG is never written over the model it was rendered from.
+TEST(Cli, DefaultNamesAndTheModelAreNotOverwritten) {
+  TempDir dir;
+  const std::string bin = std::string("'") + TILERAST_BINARY + "'";
+  const std::string in_dir = "cd '" + fs::path(dir.file("x")).parent_path().string() + "' && " + bin;
+  ASSERT_EQ(shell(in_dir + " render --scene spot-console --frame 3 >/dev/null").code, 0);
+  ASSERT_EQ(shell(in_dir + " render --scene spot-console --frame 3 --view depth >/dev/null").code, 0);
+  uint32_t w = 0, h = 0;
+  EXPECT_TRUE(png_size(dir.file("spot-console-frame3.png"), w, h));
+  EXPECT_TRUE(png_size(dir.file("spot-console-frame3-depth.png"), w, h));
+  std::ifstream model_in(std::string(TILERAST_ASSET_DIR) + "/teapot.obj", std::ios::binary);
+  const std::string obj((std::istreambuf_iterator<char>(model_in)), std::istreambuf_iterator<char>());
+  const std::string model = dir.write("self.obj", obj), link = dir.file("link.png");
+  fs::create_symlink(model, link);
+  for (const std::string& out : {model, link}) {
+    expect_error(run("render --model '" + model + "' --size 32x32 --out '" + out + "'"), "is the model");
+  }
+  std::ifstream after(model, std::ios::binary);
+  EXPECT_TRUE(std::string((std::istreambuf_iterator<char>(after)), std::istreambuf_iterator<char>()) == obj);
+}
+
 // A number option names what is wrong with its value (CLI11's range check had said "Value abc not in
 // range 0 to 256" of what is no number at all).
 TEST(Cli, BadNumbers) {
