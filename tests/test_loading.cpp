@@ -3,6 +3,7 @@
 #include <cctype>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -398,6 +399,33 @@ TEST(BadInput, MalformedOrHugeFaceIndices) {
   // v//n, v/t and relative indices are corners too.
   const Model m = load_obj(d.write("ok.obj", tri + "vn 0 0 1\nvt 0 0\nf 1//1 2//1 -1//-1\nf 1/1 2/1 3/1\n"));
   EXPECT_EQ(m.mesh.triangle_count(), 2u);
+}
+
+// A face of fewer than 3 corners is skipped with a warning naming the first's line (tinyobjloader
+// dropped it without a word); a keyword alone is a line of that kind with nothing on it; a face of
+// thousands of corners is refused (its triangulation took seconds).
+TEST(BadInput, ShortBareAndHugeFaces) {
+  TempDir d;
+  LoadWarnings lw;
+  const Model m = load_obj(d.write("short.obj", std::string(kTriangle) + "f 1 2\nf\nf 1 2 3\n"), &lw);
+  EXPECT_EQ(m.mesh.triangle_count(), 1u);
+  const std::vector<std::string>& warnings = lw.messages;
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("2 faces with fewer than 3 corners skipped (the first at line 4)"), std::string::npos) << warnings[0];
+  expect_load_error(d.write("vt.obj", std::string(kTriangle) + "vt\nf 1/1 2/1 3/1\n"), "vt with 0 numbers, fewer than 1 (line 4)");
+  expect_load_error(d.write("v.obj", std::string(kTriangle) + "v\nf 1 2 3\n"), "v with 0 numbers, fewer than 3 (line 4)");
+  std::string huge;
+  for (int i = 0; i < 5000; ++i) {
+    char line[64];
+    std::snprintf(line, sizeof line, "v %.6f %.6f 0\n", std::cos(i * 0.001), std::sin(i * 0.001));
+    huge += line;
+  }
+  huge += "f";
+  for (int i = 1; i <= 5000; ++i) {
+    huge += ' ';
+    huge += std::to_string(i);
+  }
+  expect_load_error(d.write("huge.obj", huge + "\n"), "face with 5000 corners, more than 4096 (line 5001)");
 }
 
 // A coordinate must be a number whole: tinyobjloader reads "a" as 0 and "0,5" as 0.

@@ -89,7 +89,12 @@ std::string read_whole_file(const std::string& path) {
 struct PreScan {
   std::vector<std::string> mtllibs;
   std::size_t face_lines = 0;
+  std::size_t short_faces = 0, first_short_face_line = 0;  // fewer than 3 corners: tinyobjloader skips them
 };
+
+// tinyobjloader triangulates a polygon in time growing with the square of its corners (a face of
+// 100,000 corners took 22 s to load): more are refused.
+constexpr int kMaxFaceCorners = 4096;
 
 // What a face's indices may refer to: the positions, texture coordinates and normals (a corner's
 // parts, in that order) seen so far, and the largest positive index of each kind with its line, so
@@ -132,8 +137,10 @@ int check_numbers(std::string_view fields, const std::string& path, std::size_t 
 
 // A face's corners are v, v/t, v//n or v/t/n, each index a non-zero integer (negative: relative)
 // within int: tinyobjloader reads "1.5" as 1 and wraps 4294967297 round to 1.
-void check_face(std::string_view fields, const std::string& path, std::size_t line_no, IndexRange& range) {
+int check_face(std::string_view fields, const std::string& path, std::size_t line_no, IndexRange& range) {
+  int corners = 0;
   for_each_field(fields, [&](std::string_view corner) {
+    ++corners;
     const auto bad = [&](const char* what) {
       fail(path, what + (" in face corner '" + std::string(corner) + "' (line " + std::to_string(line_no) + ")"));
     };
@@ -167,6 +174,7 @@ void check_face(std::string_view fields, const std::string& path, std::size_t li
       p = slash + 1;
     }
   });
+  return corners;
 }
 
 PreScan prescan(const std::string& text, const std::string& path) {
@@ -184,15 +192,21 @@ PreScan prescan(const std::string& text, const std::string& path) {
     if (first == std::string_view::npos) continue;
     line.remove_prefix(first);
     if (const std::size_t hash = line.find('#'); hash != std::string_view::npos) line = line.substr(0, hash);
+    // The keyword, then a space or the line's end ("vt" alone is a vt line with no numbers).
     const auto starts = [&](std::string_view kw) {
-      return line.size() > kw.size() && line.substr(0, kw.size()) == kw &&
-             (line[kw.size()] == ' ' || line[kw.size()] == '\t');
+      return line.size() >= kw.size() && line.substr(0, kw.size()) == kw &&
+             (line.size() == kw.size() || line[kw.size()] == ' ' || line[kw.size()] == '\t' || line[kw.size()] == '\r');
     };
     if (starts("f")) {
       ++scan.face_lines;
-      check_face(line.substr(1), path, line_no, range);
+      const int corners = check_face(line.substr(1), path, line_no, range);
+      if (corners > kMaxFaceCorners) {
+        fail(path, "face with " + std::to_string(corners) + " corners, more than " + std::to_string(kMaxFaceCorners) +
+                       " (line " + std::to_string(line_no) + ")");
+      }
+      if (corners < 3 && scan.short_faces++ == 0) scan.first_short_face_line = line_no;
     } else if (starts("v") || starts("vn") || starts("vt")) {
-      const std::size_t kw = line.find_first_of(" \t");
+      const std::size_t kw = std::min(line.find_first_of(" \t\r"), line.size());
       if (line.find_first_of("nNiI", kw) != std::string_view::npos) {
         fail(path, "non-finite coordinate (line " + std::to_string(line_no) + ")");
       }
@@ -424,6 +438,10 @@ Model load_obj(const std::string& path, LoadWarnings* warnings) {
   if (text.size() >= 3 && text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);
   const PreScan scan = prescan(text, path);
   if (scan.face_lines > kMaxTriangles) fail(path, "more than 50 million faces");
+  if (scan.short_faces > 0) {
+    warn.add(path + ": " + std::to_string(scan.short_faces) + " face" + (scan.short_faces == 1 ? "" : "s") +
+             " with fewer than 3 corners skipped (the first at line " + std::to_string(scan.first_short_face_line) + ")");
+  }
   blank_comments(text);
 
   fs::path obj_dir = fs::path(path).parent_path();
@@ -451,6 +469,7 @@ Model load_obj(const std::string& path, LoadWarnings* warnings) {
     if (line.find("invalid vertex index") != std::string::npos || line.find("out of bounds") != std::string::npos) {
       fail(path, "face index out of range (" + line + ")");
     }
+    if (scan.short_faces > 0 && line.find("Degenerated face found") != std::string::npos) continue;  // (said above, with its line)
     warn.add(path + ": " + line);
   }
 
