@@ -12,8 +12,10 @@
 #include <utility>
 #include <vector>
 
+#include "present/console_presenter.h"
 #include "renderer.h"
 #include "scene/canonical_scenes.h"
+#include "scene/mesh.h"
 #include "scene/texture.h"
 #include "test_util.h"
 
@@ -183,6 +185,24 @@ TEST(HandBuilt, ConfigurationIsCheckedWhereverItIsGiven) {
   EXPECT_THROW(r.set_tile_size(48), std::invalid_argument);
   EXPECT_EQ(r.threads(), 3);
   EXPECT_EQ(r.tile_size_for(640, 480), 32);
+}
+
+// The helpers a hand-built mesh meets: normals computed over triangles with an index past the
+// vertices (skipped) and with a short `only` list; a console frame of an empty image (refused, as
+// write_png refuses it; both had been read out of bounds).
+TEST(HandBuilt, HelpersTakeWhatAHandBuiltMeshHolds) {
+  Model m = grid_model(1);
+  m.mesh.indices.insert(m.mesh.indices.end(), {0, 1, 99});
+  const std::vector<bool> only = {true};
+  m.mesh.normals.assign(m.mesh.positions.size(), glm::vec3(1, 0, 0));
+  compute_vertex_normals(m.mesh, &only);
+  EXPECT_EQ(m.mesh.normals[0], glm::vec3(0, 0, 1));
+  EXPECT_EQ(m.mesh.normals[1], glm::vec3(1, 0, 0));
+  compute_vertex_normals(m.mesh);
+  for (const glm::vec3& n : m.mesh.normals) EXPECT_EQ(n, glm::vec3(0, 0, 1));
+  ConsolePresenter p;
+  EXPECT_THROW(p.encode(Framebuffer().view()), std::invalid_argument);
+  EXPECT_THROW(p.present(Framebuffer().view(), -1), std::invalid_argument);
 }
 
 // Overdraw counting asked for before the framebuffer has a size takes effect at the first resize

@@ -11,6 +11,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <stdexcept>
 #include <utility>
 
 namespace tr {
@@ -395,7 +396,17 @@ void ConsolePresenter::commit() {
   totals_.bytes_emitted += int64_t(buf_len_);
 }
 
+namespace {
+// (An empty view, such as a default Framebuffer's, had been read through its null pointer.)
+void check_view(const ImageView& image) {
+  if (!image.pixels || image.width <= 0 || image.height <= 0 || image.stride < image.width) {
+    throw std::invalid_argument("console presenter: an empty or malformed image");
+  }
+}
+}  // namespace
+
 std::string_view ConsolePresenter::encode(const ImageView& image) {
+  check_view(image);
   if (has_pending()) {
     // The queued tail is abandoned: the terminal state is unknown from here on.
     pending_begin_ = pending_end_ = 0;
@@ -477,6 +488,7 @@ PresentResult ConsolePresenter::drop_frame() {
 //  - Any other write error (EPIPE when the reader has gone) returns Error with errno saved and
 //    invalidates the model, so the next frame, if any, is sent in full.
 PresentResult ConsolePresenter::present(const ImageView& image, int fd) {
+  check_view(image);
   stats_ = {};
   last_errno_ = 0;
   int64_t t0 = now_ns();

@@ -95,7 +95,8 @@ class ConsolePresenter {
   void draw_text(int col, int row, std::string_view text, uint32_t fg, uint32_t bg);
 
   // Encodes the next frame (diffed, or naive if set) and takes it as delivered: the returned
-  // bytes (valid until the next call) must reach the terminal in full.
+  // bytes (valid until the next call) must reach the terminal in full. encode and present throw
+  // std::invalid_argument for an empty or malformed image (as write_png does).
   std::string_view encode(const ImageView& image);
   // The naive full redraw of this frame, whatever the option says.
   std::string_view naive_encode(const ImageView& image);

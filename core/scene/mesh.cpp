@@ -47,6 +47,7 @@ void compute_vertex_normals(Mesh& mesh, const std::vector<bool>* only) {
   const std::size_t tris = mesh.triangle_count();
   for (std::size_t t = 0; t < tris; ++t) {
     const uint32_t i0 = mesh.indices[3 * t], i1 = mesh.indices[3 * t + 1], i2 = mesh.indices[3 * t + 2];
+    if (i0 >= n || i1 >= n || i2 >= n) continue;  // (the renderer drops such a triangle as invalid)
     const glm::dvec3 p0(mesh.positions[i0]), p1(mesh.positions[i1]), p2(mesh.positions[i2]);
     const glm::dvec3 c = glm::cross(p1 - p0, p2 - p0);  // length = twice the area: area weighting
     if (!std::isfinite(c.x) || !std::isfinite(c.y) || !std::isfinite(c.z)) continue;
@@ -57,7 +58,7 @@ void compute_vertex_normals(Mesh& mesh, const std::vector<bool>* only) {
 
   mesh.normals.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
-    if (only && !(*only)[i]) continue;
+    if (only && (i >= only->size() || !(*only)[i])) continue;
     const glm::dvec3 s = sum[group[i]];
     const double len = std::sqrt(s.x * s.x + s.y * s.y + s.z * s.z);
     mesh.normals[i] = (len > 0.0 && std::isfinite(len)) ? glm::vec3(s / len) : glm::vec3(0.0f, 1.0f, 0.0f);

@@ -21,7 +21,8 @@ struct Mesh {
 
 // Area-weighted vertex normals: each triangle adds its (unnormalized) cross product to its three
 // vertices' positions; vertices that share a position share the sum. Degenerate sums get +Y.
-// With `only`, just the vertices it marks get them (the others keep their normals).
+// With `only`, just the vertices it marks get them (the others, and those past its end, keep their
+// normals). Triangles with an index past the vertices add nothing.
 void compute_vertex_normals(Mesh& mesh, const std::vector<bool>* only = nullptr);
 
 }  // namespace tr
