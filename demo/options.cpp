@@ -16,12 +16,16 @@ void CommonOptions::add_to(CLI::App& cmd) {
       ->check(CLI::IsMember({"unlit", "flat", "gouraud", "phong"}));
   cmd.add_option("--projection", projection, "perspective or ortho")->check(CLI::IsMember({"perspective", "ortho"}));
   add_settings_to(cmd);
+  add_engine_to(cmd);
+  cmd.add_flag("-v,--verbose", verbose, "Print the frame statistics and the time of each stage");
+}
+
+void CommonOptions::add_engine_to(CLI::App& cmd) {
   cmd.add_option("--backend", backend, "scalar, sse41, avx2, avx512 or auto (the best this CPU has)")
       ->check(CLI::IsMember({"auto", "scalar", "sse41", "avx2", "avx512"}));
   cmd.add_option("--threads", threads, "Worker threads (0 = every core)")->transform(whole_number_in(0, kMaxThreads));
   cmd.add_option("--tile-size", tile_size, "Tile side in pixels: 16, 32, 64 or 128 (0 = automatic)")
       ->check(kTileSide);
-  cmd.add_flag("-v,--verbose", verbose, "Print the frame statistics and the time of each stage");
 }
 
 void CommonOptions::add_settings_to(CLI::App& cmd) {

@@ -19,6 +19,7 @@ struct CommonOptions {
 
   void add_to(CLI::App& cmd);           // every option below
   void add_settings_to(CLI::App& cmd);  // --primitives, --cull and --bilinear only
+  void add_engine_to(CLI::App& cmd);    // --backend, --threads and --tile-size only
   RenderSettings settings(ShadingMode scene_default) const;
   RendererConfig renderer_config() const;  // throws std::invalid_argument for a backend the CPU lacks
   Projection projection_kind() const;
