@@ -184,6 +184,7 @@ class Demo {
   bool open_input();  // the terminal to read keys and answers from; false (and a message) when none
   void wait_until(Clock::time_point t);
   ImageView on_screen(const ImageView& view) const;
+  std::optional<TerminalSize> update_screen_size();
   void hold_last_frame();
   void wait_for_answers();  // before the terminal is given back: the answers still on their way
   // The status requests and their answers, counted for the flow control and for Ctrl-Z.
@@ -237,7 +238,7 @@ class Demo {
   bool job_must_deliver_ = false;
   bool in_flight_ = false;
   PresentOutcome outcome_;
-  const FrameSlot* last_presented_ = nullptr;
+  FrameSlot* last_presented_ = nullptr;
   // Frames on their way to the terminal (present/terminal_flow.h): only on a terminal, which
   // answers the status request that ends each frame.
   TerminalFlow flow_;
@@ -368,15 +369,22 @@ void Demo::handle_input() {
   if (term_->resized()) resize_ = true;
 }
 
+// The terminal's size now (in cells), and screen_px_ from it.
+std::optional<TerminalSize> Demo::update_screen_size() {
+  const int px_per_row = glyph_ == Glyph::HalfBlock ? 2 : 1;
+  const std::optional<TerminalSize> ts = term_ ? term_->size() : Terminal::size_of(kOutFd);
+  screen_px_.reset();
+  if (ts && tty_) screen_px_ = TerminalSize{ts->cols, ts->rows * px_per_row};
+  return ts;
+}
+
 // Frame sizes from --size or the terminal: the image fills the screen, less a HUD row.
 // Only called while no frame is being presented.
 void Demo::resize_frames() {
   const int px_per_row = glyph_ == Glyph::HalfBlock ? 2 : 1;
   int hud_px = hud_ ? px_per_row : 0;
   int w = fixed_w_, h = fixed_h_;
-  const std::optional<TerminalSize> ts = term_ ? term_->size() : Terminal::size_of(kOutFd);
-  screen_px_.reset();
-  if (ts && tty_) screen_px_ = TerminalSize{ts->cols, ts->rows * px_per_row};
+  const std::optional<TerminalSize> ts = update_screen_size();
   if (!fixed_size_) {
     const TerminalSize cells = ts.value_or(TerminalSize{kFallbackCols, kFallbackRows});
     // A terminal wider or taller than a frame can be (9000 columns) gets the largest frame, shown
@@ -514,7 +522,20 @@ void Demo::hold_last_frame() {
     if (!term_) break;
     for (const InputEvent& e : term_->poll_input()) {
       if (e.key == Key::StatusReport) answer_read();
+      if (e.key == Key::Ctrl && e.ch == 'l') invalidate_ = true;
       if (e.key == Key::Escape || (e.key == Key::Char && (e.ch == 'q' || e.ch == 'Q'))) quit_ = true;
+    }
+    // A resize (or a stop and continue, or Ctrl-L) redraws the held frame, clipped to the new size:
+    // the terminal had been left with what it kept of the old screen.
+    const bool continued = term_->needs_repaint();
+    if (continued) flow_.forget_unanswered();
+    if ((term_->resized() || continued || invalidate_) && last_presented_ && !quit_) {
+      invalidate_ = false;
+      update_screen_size();
+      presenter_->invalidate();
+      draw_hud();
+      start_present(*last_presented_, true);
+      if (!finish_present()) break;
     }
   }
 }
@@ -585,6 +606,15 @@ int Demo::run() {
     if (!dir.empty() && !std::filesystem::is_directory(dir, ec)) {
       std::fprintf(stderr, "tilerast: error: --dump-last-frame %s: no directory %s\n", o_.dump_last_frame.c_str(),
                    dir.string().c_str());
+      return 1;
+    }
+    // A directory, or a file that can be neither written nor replaced (/proc/version).
+    const char* why = nullptr;
+    if (std::filesystem::is_directory(o_.dump_last_frame, ec)) why = "is a directory";
+    else if (::access(o_.dump_last_frame.c_str(), F_OK) == 0 && ::access(o_.dump_last_frame.c_str(), W_OK) != 0) why = "cannot be written";
+    else if (::access(dir.empty() ? "." : dir.c_str(), W_OK) != 0 && ::access(o_.dump_last_frame.c_str(), F_OK) != 0) why = "cannot be created there";
+    if (why) {
+      std::fprintf(stderr, "tilerast: error: --dump-last-frame %s %s\n", o_.dump_last_frame.c_str(), why);
       return 1;
     }
   }

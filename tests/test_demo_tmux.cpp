@@ -272,6 +272,27 @@ TEST_F(DemoTmux, ClipsAFrameLargerThanThePaneAndReadsKeysWithoutStdin) {
   EXPECT_EQ(trim(read_text(rc)), "0") << read_text(dir_ + "/err");
 }
 
+// A held frame (--hold) is drawn again after a resize, clipped to the new size: shrunk and grown
+// back, the pane had kept what tmux saved of the small one.
+TEST_F(DemoTmux, AHeldFrameIsRedrawnAfterAResize) {
+  if (!have_tmux()) GTEST_SKIP() << "tmux is not on PATH";
+  const int cols = 60, rows = 12;
+  const std::string png = dir_ + "/last.png", rc = dir_ + "/rc";
+  start_dumping_demo("hold", cols, rows, 5, "40x20");
+  int w = 0, h = 0;
+  std::vector<uint32_t> frame;
+  ASSERT_TRUE(wait_for_png(png, frame, w, h)) << "no PNG; stderr: " << read_text(dir_ + "/err");
+  tmux("resize-window -t hold -x 20 -y 4");
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  expect_pane_shows("hold", 20, 4, frame, w, 20, 8);
+  tmux("resize-window -t hold -x " + std::to_string(cols) + " -y " + std::to_string(rows));
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  expect_pane_shows("hold", cols, rows, frame, w, 40, 20);
+  tmux("send-keys -t hold q");
+  ASSERT_TRUE(wait_until([&] { return exists(rc) && !trim(read_text(rc)).empty(); }, 5000)) << "demo did not quit on q";
+  EXPECT_EQ(trim(read_text(rc)), "0") << read_text(dir_ + "/err");
+}
+
 // A terminal wider than the largest frame (9000 columns) gets the largest frame, clipped to it; it
 // had ended the demo with "frame size 9000x... is outside 1x1 .. 8192x8192".
 TEST_F(DemoTmux, ATerminalWiderThanAFrameCanBeGetsTheLargestFrame) {
