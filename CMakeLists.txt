@@ -49,3 +49,9 @@ configure_package_config_file(cmake/tilerastConfig.cmake.in ${CMAKE_CURRENT_BINA
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/tilerastConfigVersion.cmake COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/tilerastConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/tilerastConfigVersion.cmake
         DESTINATION ${TILERAST_CMAKE_DIR})
+# And a pkg-config file (tilerast.pc) beside it, its prefix found from where it lies: one ".." for
+# each part of <libdir>/pkgconfig. (Linking by hand with -ltinyobjloader instead of the double
+# build the library uses had crashed at run time.)
+string(REGEX REPLACE "[^/]+" ".." TILERAST_PC_UP "${CMAKE_INSTALL_LIBDIR}/pkgconfig")
+configure_file(cmake/tilerast.pc.in ${CMAKE_CURRENT_BINARY_DIR}/tilerast.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/tilerast.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
