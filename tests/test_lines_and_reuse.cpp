@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <climits>
+#include <cstdint>
+#include <random>
 #include <chrono>
 #include <cstdlib>
 #include <set>
@@ -55,6 +58,47 @@ TEST(Lines, EveryOctantIsConnectedExactAndSymmetric) {
     back.clear(pack_rgba(0, 0, 0));
     EXPECT_EQ(draw_line(back, cx + e[0], cy + e[1], cx, cy, white), n);
   }
+}
+
+// The integer Bresenham walk, pixel by pixel: what draw_line's closed form must equal.
+std::set<std::pair<int, int>> walked_line(int w, int h, int64_t x0, int64_t y0, int64_t x1, int64_t y1) {
+  const int64_t dx = std::llabs(x1 - x0), dy = -std::llabs(y1 - y0);
+  const int sx = x0 < x1 ? 1 : -1, sy = y0 < y1 ? 1 : -1;
+  int64_t err = dx + dy;
+  std::set<std::pair<int, int>> out;
+  for (;;) {
+    if (x0 >= 0 && x0 < w && y0 >= 0 && y0 < h) out.insert({int(x0), int(y0)});
+    if (x0 == x1 && y0 == y1) break;
+    const int64_t e2 = 2 * err;
+    if (e2 >= dy) err += dy, x0 += sx;
+    if (e2 <= dx) err += dx, y0 += sy;
+  }
+  return out;
+}
+
+// draw_line walks only the part of a line inside the frame, from a closed form of the walk: the
+// same pixels as walking it all, for lines inside, crossing and outside the frame in every
+// direction, ties included.
+TEST(Lines, TheClosedFormIsTheWalk) {
+  std::mt19937 rng(11);
+  for (int i = 0; i < 20000; ++i) {
+    const int r = i % 3 == 0 ? 8 : i % 3 == 1 ? 40 : 400;
+    std::uniform_int_distribution<int> c(-r, r + 24);
+    const int x0 = c(rng), y0 = c(rng), x1 = c(rng), y1 = c(rng);
+    Framebuffer fb(24, 17);
+    fb.clear(0);
+    const uint64_t n = draw_line(fb, x0, y0, x1, y1, 1u);
+    const auto want = walked_line(24, 17, x0, y0, x1, y1);
+    ASSERT_EQ(lit_pixels(fb, 1u), want) << x0 << "," << y0 << " -> " << x1 << "," << y1;
+    ASSERT_EQ(n, want.size());
+  }
+  // Ends as far apart as int allows: the frame's part only (this had walked four billion pixels).
+  Framebuffer fb(16, 16);
+  fb.clear(0);
+  EXPECT_EQ(draw_line(fb, INT32_MIN, INT32_MIN, INT32_MAX, INT32_MAX, 1u), 16u);
+  for (int k = 0; k < 16; ++k) EXPECT_EQ(fb.pixel(k, k), 1u);
+  EXPECT_EQ(draw_line(fb, INT32_MAX, 5, INT32_MIN, 5, 2u), 16u);
+  EXPECT_EQ(draw_line(fb, 3, INT32_MIN, 4, INT32_MAX, 3u), 16u);
 }
 
 TEST(Lines, ClippedToTheFrameWithoutWritingOutside) {
