@@ -420,7 +420,7 @@ void Demo::draw_hud() {
   // Most telling first, since a narrow terminal clips the end.
   std::snprintf(line, sizeof line,
                 " %s | %.0f fps | %.2f ms render, %.2f ms present | %s %s | %s x%d tile %d | %.1f KB/frame | "
-                "tris %llu drawn %llu culled %llu clipped%s",
+                "triangles: %llu drawn, %llu culled, %llu clipped%s",
                 model_label(models_[std::size_t(model_)]).c_str(), hud_fps_, last_render_ms_, last_present_ms_,
                 look_name(settings_), projection_ == Projection::Perspective ? "persp" : "ortho",
                 backend_name(renderer_->backend()), renderer_->threads(), renderer_->tile_size_for(w, h),
