@@ -223,6 +223,7 @@ class Demo {
   int spin_deg_ = 0;
   bool paused_ = false, quit_ = false;
   bool keyed_ = false;  // a key came while waiting for the next frame (wait_until)
+  bool changed_ = true;  // a key came since the last frame was rendered (paused: nothing else changes it)
   // Changes to the frames or the presenter wait until no frame is being presented.
   bool resize_ = false, invalidate_ = false;
 
@@ -355,7 +356,7 @@ void Demo::handle_event(const InputEvent& e) {
   }
   pitch_ = std::clamp(pitch_, -89.0f, 89.0f);
   distance_ = std::clamp(distance_, kMinDistance, kMaxDistance);
-  if (e.key != Key::StatusReport) keyed_ = true;
+  if (e.key != Key::StatusReport) keyed_ = changed_ = true;
 }
 
 void Demo::handle_input() {
@@ -681,6 +682,7 @@ int Demo::run() {
         if (resize_) resize_frames();
         if (invalidate_) presenter_->invalidate();
         resize_ = invalidate_ = false;
+        changed_ = true;  // (a new size, or a screen to paint again, is drawn paused too)
       }
       // While the terminal has not yet read the frames on their way, render nothing: waiting for
       // its answers (which wake the poll) keeps what is queued, and so the delay before a key shows,
@@ -693,6 +695,14 @@ int Demo::run() {
         waited_ms_ += std::chrono::duration<double, std::milli>(Clock::now() - w0).count();
         continue;
       }
+      // Paused, with no key since the last frame, the picture is the same: nothing is rendered or
+      // sent until a key (the HUD's timings had been sent again 60 times a second, each with a
+      // status request). --frames N does not count the frames not rendered.
+      if (paused_ && !changed_ && !last_one) {
+        wait_until(Clock::now() + std::chrono::milliseconds(250));
+        continue;
+      }
+      changed_ = false;
       // The slot was presented two frames ago; that frame was finished before the last start.
       render_frame(slots_[cur]);
       test_failure_hook(frames_);
