@@ -173,8 +173,8 @@ int run_check(CheckOptions o) {
       const FrameDifference d = compare_frames(ref, got);
       ++renders;
       char line[160];
-      std::snprintf(line, sizeof line, "%s, %d thread%s, tile %d", backend_name(cfg.backend), cfg.threads,
-                    cfg.threads == 1 ? "" : "s", cfg.tile);
+      std::snprintf(line, sizeof line, "%s, %d thread%s, tile %d%s", backend_name(cfg.backend), cfg.threads,
+                    cfg.threads == 1 ? "" : "s", r.tile_size_for(w, h), cfg.tile == 0 ? " (automatic)" : "");
       if (!d.identical()) failures.push_back(std::string(line) + ": " + d.describe());
       if (o.common.verbose) std::printf("  %s %s: %s (%.2f ms)\n", what, line, d.identical() ? "identical" : "DIFFERS", ms);
     }
