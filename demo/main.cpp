@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <string>
+#include <vector>
 
 #include "commands.h"
 
@@ -39,6 +41,19 @@ int main(int argc, char** argv) {
     };
     if (argc > 1 && argv[1][0] != '-' && argv[1][0] != '\0' && !is_command(argv[1])) {
       std::fprintf(stderr, "tilerast: error: unknown command '%s' (render, demo, check or info; --help lists them)\n", argv[1]);
+    } else if (dynamic_cast<const CLI::ExtrasError*>(&e)) {
+      // CLI11 lists the unexpected arguments last first ("flat --shading"): put them back in order.
+      std::string what = e.what();
+      const std::size_t colon = what.find(": ");
+      if (colon != std::string::npos) {
+        std::vector<std::string> words;
+        std::size_t p = colon + 2;
+        for (std::size_t sp; (sp = what.find(' ', p)) != std::string::npos; p = sp + 1) words.push_back(what.substr(p, sp - p));
+        words.push_back(what.substr(p));
+        what.erase(colon + 2);
+        for (auto w = words.rbegin(); w != words.rend(); ++w) what += (w == words.rbegin() ? "" : " ") + *w;
+      }
+      std::fprintf(stderr, "tilerast: error: %s\n", what.c_str());
     } else {
       std::fprintf(stderr, "tilerast: error: %s\n", e.what());
     }

@@ -284,6 +284,8 @@ TEST(Cli, UnknownOptionAndBackend) {
   // (CLI11 alone reports an unknown first word as a missing subcommand, without the word.)
   expect_error(run("no-such-command"), "unknown command 'no-such-command' (render, demo, check or info");
   expect_error(run(""), "subcommand");
+  // Arguments a command does not take, in the order given (CLI11 alone reverses them).
+  expect_error(run("info --shading flat"), "not expected: --shading flat");
   TempDir dir;
   const Result r = run("render --scene spot-console --backend scalar --out '" + dir.file("s.png") + "'");
   EXPECT_EQ(r.code, 0) << r.out;
