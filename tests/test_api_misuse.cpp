@@ -81,6 +81,26 @@ TEST(HandBuilt, IndicesPastTheVerticesAreDroppedAsInvalid) {
   }
 }
 
+// A tilted plane through the view (z = y), far larger than it: every pixel is covered. Cut from
+// clip positions rounded to floats, a triangle 1e8 across had its cut near the eye many clip
+// units off, came out as a sliver of the wrong facing and was dropped as degenerate.
+TEST(HandBuilt, AHugeTiltedTriangleCoversTheView) {
+  for (const float b : {10.0f, 1e6f, 1e8f, 1e12f}) {
+    const Model m = test::make_model({{-b, -b, -b}, {b, -b, -b}, {0, b, b}}, {0, 1, 2});
+    RenderSettings rs;
+    rs.cull = CullMode::None;
+    rs.shading = ShadingMode::Unlit;
+    Framebuffer fb(64, 64);
+    FrameStats st;
+    Renderer().render(scene_of(m, 64, 64), rs, fb, &st);
+    const Scene s = scene_of(m, 64, 64);
+    int covered = 0;
+    for (int y = 0; y < 64; ++y)
+      for (int x = 0; x < 64; ++x) covered += fb.pixel(x, y) != s.clear_color;
+    EXPECT_EQ(covered, 64 * 64) << b << ": drawn " << st.drawn << ", degenerate " << st.dropped_degenerate;
+  }
+}
+
 // A transform with a negative determinant reverses the triangles' winding on screen: the cull mode
 // is swapped for it, and a face's normal (flat shading) still points out. The grid is symmetric
 // about x = 0, so mirrored in x it covers the same pixels with the same colours (its diagonals the

@@ -23,6 +23,7 @@ struct DVertex {
   glm::dvec4 pos;
   double var[kMaxVaryings];
   bool original;  // the edge from this vertex to the next is part of an edge of the triangle
+  int source;     // the triangle's vertex this is (0, 1, 2), or -1 for a cut
 };
 
 // Signed distance to each clip plane; inside when >= 0.
@@ -43,10 +44,11 @@ void lerp_vertex(const DVertex& in, const DVertex& out, double t, int n, DVertex
   for (int i = 0; i < n; ++i) r.var[i] = in.var[i] + (out.var[i] - in.var[i]) * t;
 }
 
-DVertex widened(const ClipVertex& v, int n) {
+DVertex widened(const ClipVertex& v, const glm::dvec4* exact, int source, int n) {
   DVertex d;
   d.original = true;
-  d.pos = glm::dvec4(v.pos);
+  d.source = source;
+  d.pos = exact ? *exact : glm::dvec4(v.pos);
   for (int i = 0; i < n; ++i) d.var[i] = v.var[i];
   return d;
 }
@@ -54,13 +56,13 @@ DVertex widened(const ClipVertex& v, int n) {
 }  // namespace
 
 int clip_triangle(const ClipVertex& a, const ClipVertex& b, const ClipVertex& c, uint32_t planes,
-                  const GuardBand& g, int varying_count, ClipVertex* out, bool* original_edges) {
+                  const GuardBand& g, int varying_count, ClipVertex* out, bool* original_edges,
+                  const glm::dvec4* exact) {
+  const ClipVertex* const input[3] = {&a, &b, &c};
   DVertex buf[2][kMaxClipVertices + 1];
   DVertex* src = buf[0];
   DVertex* dst = buf[1];
-  src[0] = widened(a, varying_count);
-  src[1] = widened(b, varying_count);
-  src[2] = widened(c, varying_count);
+  for (int k = 0; k < 3; ++k) src[k] = widened(*input[k], exact ? exact + k : nullptr, k, varying_count);
   int n = 3;
   for (uint32_t bit = 1; bit <= kOutGuardTop && n > 0; bit <<= 1) {
     if (!(planes & bit & kOutClip)) continue;
@@ -81,13 +83,16 @@ int clip_triangle(const ClipVertex& a, const ClipVertex& b, const ClipVertex& c,
         // Leaving, the edge from the cut runs along the plane to where the polygon comes back in;
         // entering, it is the rest of p -> q.
         cut.original = !p_in && p.original;
+        cut.source = -1;
       }
     }
     n = m;
     std::swap(src, dst);
   }
   for (int k = 0; k < n; ++k) {
-    out[k].pos = glm::vec4(src[k].pos);
+    // A vertex of the triangle keeps its own position, bit for bit: the vertex stage's, which its
+    // unclipped neighbours are snapped from (no crack along a shared edge).
+    out[k].pos = src[k].source >= 0 ? input[src[k].source]->pos : glm::vec4(src[k].pos);
     if (original_edges) original_edges[k] = src[k].original;
     for (int i = 0; i < varying_count; ++i) out[k].var[i] = static_cast<float>(src[k].var[i]);
   }

@@ -44,8 +44,13 @@ inline uint32_t outcode(const glm::vec4& p, const GuardBand& g) {
 // cut at bit-identical points whichever triangle is clipped (no cracks along clip planes). When
 // original_edges is given, original_edges[k] tells whether the edge from out[k] to the next vertex
 // is part of an edge of the triangle (the others run along a clip plane): the wireframe's edges.
+// `exact`, when given, holds the three vertices' clip positions computed in doubles (the same
+// matrix and model positions): the cuts are made from them. Rounded to floats, the clip positions of
+// vertices far out had put a cut near the eye off by many clip units (a tilted triangle 1e8 across
+// vanished); the vertices that stay keep their float positions.
 int clip_triangle(const ClipVertex& a, const ClipVertex& b, const ClipVertex& c, uint32_t planes,
-                  const GuardBand& g, int varying_count, ClipVertex* out, bool* original_edges = nullptr);
+                  const GuardBand& g, int varying_count, ClipVertex* out, bool* original_edges = nullptr,
+                  const glm::dvec4* exact = nullptr);
 inline constexpr int kMaxClipVertices = 9;
 
 }  // namespace tr

@@ -11,7 +11,7 @@ namespace {
 
 // Sign of det[x y w] of the three clip-space vertices: the facing of a triangle even when some of
 // its vertices are behind the eye (positive = counter-clockwise = front, as the y-up NDC area).
-double homogeneous_orientation(const glm::vec4& a, const glm::vec4& b, const glm::vec4& c) {
+double homogeneous_orientation(const glm::dvec4& a, const glm::dvec4& b, const glm::dvec4& c) {
   const double ax = a.x, ay = a.y, aw = a.w, bx = b.x, by = b.y, bw = b.w, cx = c.x, cy = c.y, cw = c.w;
   return ax * (by * cw - bw * cy) - ay * (bx * cw - bw * cx) + aw * (bx * cy - by * cx);
 }
@@ -244,7 +244,12 @@ void primitive_loop(const PrimitiveStageParams& p, std::size_t tri_begin, std::s
     count(st.clipped);
     const glm::vec4 k0 = clip_position(p.mvp, mesh.positions[i0]), k1 = clip_position(p.mvp, mesh.positions[i1]),
                     k2 = clip_position(p.mvp, mesh.positions[i2]);
-    const double orient = homogeneous_orientation(k0, k1, k2);
+    // And in doubles, for the facing and the cuts (clip.h).
+    const glm::dmat4 mvp(p.mvp);
+    const glm::dvec4 exact[3] = {mvp * glm::dvec4(glm::dvec3(mesh.positions[i0]), 1.0),
+                                 mvp * glm::dvec4(glm::dvec3(mesh.positions[i1]), 1.0),
+                                 mvp * glm::dvec4(glm::dvec3(mesh.positions[i2]), 1.0)};
+    const double orient = homogeneous_orientation(exact[0], exact[1], exact[2]);
     if (orient == 0.0 || !std::isfinite(orient)) {
       count(st.dropped_degenerate);
       continue;
@@ -267,7 +272,7 @@ void primitive_loop(const PrimitiveStageParams& p, std::size_t tri_begin, std::s
       c.var[k] = vb.varyings(i2)[k];
     }
     bool original[kMaxClipVertices];
-    const int n = clip_triangle(a, b, c, any_out & kOutClip, p.guard, nvar, poly, original);
+    const int n = clip_triangle(a, b, c, any_out & kOutClip, p.guard, nvar, poly, original, exact);
     bool projected_ok = true;
     for (int k = 0; k < n; ++k) {
       projected[k] = project_vertex(poly[k].pos, p.setup.viewport, p.setup.perspective);

@@ -32,8 +32,9 @@ inline constexpr uint32_t kVertexInvalid = 1u << 15;  // NaN or infinite clip co
 // recompute them (clip_position, the same arithmetic), which saves 16 bytes of traffic per vertex.
 //
 // outcode and screen have one entry more, at size(): an invalid vertex (kVertexInvalid), which the
-// early tests read in place of an index past the mesh's vertices (a mesh built by hand may hold
-// one; load_obj refuses them), so that such a triangle is dropped as invalid, not read out of bounds.
+// AVX-512 early tests read in place of an index past the mesh's vertices (a mesh built by hand may
+// hold one; load_obj refuses them; the scalar tests compare the indices with size() instead), so
+// that such a triangle is dropped as invalid, not read out of bounds.
 struct VertexBuffer {
   std::vector<uint32_t> outcode;
   std::vector<ProjectedVertex> screen;  // valid where (outcode & (kOutClip | kVertexInvalid)) == 0
