@@ -6,6 +6,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string_view>
+#include <utility>
 
 #include "pipeline/framebuffer.h"
 
@@ -54,18 +55,27 @@ CLI::Validator whole_number_in(long long lo, long long hi) {
       "INT in [" + std::to_string(lo) + " - " + std::to_string(hi) + "]", "whole number in " + range);
 }
 
+namespace {
+// The items of one comma-separated argument, trimmed of spaces, empty ones dropped.
+std::vector<std::string> comma_items(const std::string& s) {
+  std::vector<std::string> items;
+  for (std::size_t begin = 0; begin <= s.size();) {
+    const std::size_t end = std::min(s.find(',', begin), s.size());
+    std::string one = s.substr(begin, end - begin);
+    one.erase(0, one.find_first_not_of(' '));
+    one.erase(one.find_last_not_of(' ') + 1);
+    if (!one.empty()) items.push_back(std::move(one));
+    begin = end + 1;
+  }
+  return items;
+}
+}  // namespace
+
 CLI::Validator list_of_items(const CLI::Validator& item) {
   return CLI::Validator(
       [item](std::string& s) {
         std::string joined;
-        std::size_t begin = 0;
-        while (begin <= s.size()) {
-          const std::size_t end = std::min(s.find(',', begin), s.size());
-          std::string one = s.substr(begin, end - begin);
-          one.erase(0, one.find_first_not_of(' '));
-          one.erase(one.find_last_not_of(' ') + 1);
-          begin = end + 1;
-          if (one.empty()) continue;
+        for (std::string one : comma_items(s)) {
           const std::string why = item(one);
           if (!why.empty()) return why;
           joined += (joined.empty() ? "" : ",") + one;
@@ -81,15 +91,9 @@ std::string count_of(long long n, const std::string& noun) { return std::to_stri
 
 std::vector<std::string> list_items(const std::vector<std::string>& lists) {
   std::vector<std::string> items;
-  for (const std::string& list : lists) {
-    std::size_t begin = 0;
-    while (begin <= list.size()) {
-      const std::size_t end = std::min(list.find(',', begin), list.size());
-      std::string one = list.substr(begin, end - begin);
-      begin = end + 1;
-      if (!one.empty() && std::find(items.begin(), items.end(), one) == items.end()) items.push_back(one);
-    }
-  }
+  for (const std::string& list : lists)
+    for (std::string& one : comma_items(list))
+      if (std::find(items.begin(), items.end(), one) == items.end()) items.push_back(std::move(one));
   return items;
 }
 
