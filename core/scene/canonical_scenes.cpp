@@ -88,9 +88,7 @@ Scene SceneBuilder::orbit_scene(const Model& m, int frame, int width, int height
   scene.lights = canonical_lights();
   ModelInstance inst;
   inst.model = &m;
-  // k degrees, as k mod 360: the same turn, exactly (frame 36010 had drifted from frame 10 by 22
-  // pixels through the float angle's rounding).
-  inst.transform.rotation_deg = {0.0f, static_cast<float>((frame % 360 + 360) % 360), 0.0f};
+  inst.transform.rotation_deg = {0.0f, static_cast<float>(frame), 0.0f};  // (one turn is 360: Transform::matrix)
   scene.instances.push_back(inst);
   return scene;
 }

@@ -42,7 +42,8 @@ struct Model {
 // largest distance from the origin to any vertex 1.0. Applied to the mesh itself.
 void normalize_placement(Model& model);
 
-// T * R * S with R = Rz * Ry * Rx (Euler angles in degrees at the API).
+// T * R * S with R = Rz * Ry * Rx (Euler angles in degrees at the API, each taken modulo 360, so
+// angles a whole turn apart give the same matrix).
 struct Transform {
   glm::vec3 translation{0.0f};
   glm::vec3 rotation_deg{0.0f};
