@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <set>
 #include <string>
@@ -148,6 +149,28 @@ TEST(PipelineTransform, SeedWorkedExample) {
   EXPECT_NEAR(v.y / 256.0, 270.0, 1.0 / 256.0);
   EXPECT_EQ((v.x + 128) >> 8, 457);
   EXPECT_EQ((v.y + 128) >> 8, 270);
+}
+
+// Angles a whole turn apart, either side of zero, give the same matrix bit for bit (fmod alone kept
+// -350 apart from 10).
+TEST(PipelineTransform, AnglesAWholeTurnApartGiveTheSameMatrix) {
+  auto matrix = [](glm::vec3 deg) {
+    Transform xf;
+    xf.rotation_deg = deg;
+    xf.scale = glm::vec3(0.75f);
+    return xf.matrix();
+  };
+  const std::pair<glm::vec3, glm::vec3> same[] = {
+      {{10, 0, 0}, {-350, 0, 0}},  {{0, 350, 0}, {0, -10, 0}},        {{0, 0, 0}, {0, 0, -720}},
+      {{1.5f, 0, 0}, {-358.5f, 0, 0}}, {{0, 90, 45}, {0, 36090, -315}}, {{0, 0, 0}, {-360, 360, 0}},
+  };
+  for (const auto& [a, b] : same) {
+    const glm::mat4 ma = matrix(a), mb = matrix(b);
+    EXPECT_EQ(std::memcmp(&ma, &mb, sizeof ma), 0) << a.x << "," << a.y << "," << a.z << " against " << b.x << "," << b.y << "," << b.z;
+  }
+  // A remainder whose turn rounds to 360 itself is a rotation by 0.
+  const glm::mat4 tiny = matrix({-1e-6f, 0, 0}), none = matrix({0, 0, 0});
+  EXPECT_EQ(std::memcmp(&tiny, &none, sizeof tiny), 0);
 }
 
 TEST(PipelineCamera, CanonicalFrustumPlanes) {

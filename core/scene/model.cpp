@@ -65,10 +65,18 @@ void normalize_placement(Model& model) {
 }
 
 glm::mat4 Transform::matrix() const {
-  // Each angle reduced to one turn first (fmod is exact), so that angles a whole turn apart give
-  // the same matrix: in radians, 36010 degrees had drifted from 10 through the rounding of the
-  // product (canonical frame 36010 differed from frame 10 in 22 pixels). Below 360 nothing changes.
-  auto radians = [](float deg) { return glm::radians(std::fmod(deg, 360.0f)); };
+  // Each angle reduced to [0, 360) first, so that angles a whole turn apart give the same matrix:
+  // in radians, 36010 degrees had drifted from 10 through the rounding of the product (canonical
+  // frame 36010 differed from frame 10 in 22 pixels). fmod is exact but keeps the sign (-350 stayed
+  // -350, a different product from 10's), so a negative remainder takes a turn more; that sum is
+  // the one a + 360 would round to, and where it rounds to 360 itself it is 0. In [0, 360) nothing
+  // changes.
+  auto radians = [](float deg) {
+    float r = std::fmod(deg, 360.0f);
+    if (r < 0.0f) r += 360.0f;
+    if (r >= 360.0f) r = 0.0f;
+    return glm::radians(r);
+  };
   glm::mat4 m = glm::translate(glm::mat4(1.0f), translation);
   m = glm::rotate(m, radians(rotation_deg.z), glm::vec3(0.0f, 0.0f, 1.0f));
   m = glm::rotate(m, radians(rotation_deg.y), glm::vec3(0.0f, 1.0f, 0.0f));
