@@ -338,6 +338,28 @@ TEST(BadInput, MissingFile) {
   expect_load_error(d.file("nope.obj"), "not found");
 }
 
+// A file that could not even be looked at is not called missing: the system's reason is given
+// (a symbolic link loop, a name too long; a directory on the way that may not be searched, which
+// root, who runs these tests in CI, never meets). Each had been "file not found".
+TEST(BadInput, UnreachableFileSaysWhy) {
+  TempDir d;
+  const std::string loop = d.file("loop.obj");
+  std::filesystem::create_symlink(loop, loop);
+  expect_load_error(loop, "Too many levels of symbolic links");
+  try {
+    load_texture(loop);
+    ADD_FAILURE() << "loaded " << loop;
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("Too many levels of symbolic links"), std::string::npos) << e.what();
+  }
+  expect_load_error(d.file(std::string(300, 'x') + ".obj"), "File name too long");
+  LoadWarnings w;
+  load_obj(d.write("m.obj", "mtllib loop.obj\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"), &w);
+  std::string all;
+  for (const std::string& line : w.messages) all += line + "\n";
+  EXPECT_NE(all.find("loop.obj ] Too many levels of symbolic links; ignored"), std::string::npos) << all;
+}
+
 TEST(BadInput, Directory) {
   TempDir d;
   expect_load_error(d.file(""), "directory");

@@ -18,6 +18,8 @@
 
 #include <tiny_obj_loader.h>
 
+#include "util/input_file.h"
+
 namespace tr {
 
 namespace {
@@ -25,7 +27,9 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr std::size_t kMaxTriangles = 50'000'000;
-constexpr std::size_t kMaxVertices = std::size_t{1} << 31;
+// The vertices are the distinct corners, at most three a triangle: below 2^31 (uint32_t indices and
+// the vertex stage's int32_t offsets), so never counted.
+static_assert(3 * kMaxTriangles < std::size_t{1} << 31);
 constexpr std::size_t kMaxMaterials = std::numeric_limits<uint16_t>::max();  // one more for the default
 // OBJ and MTL files are read whole into memory; 50 million faces fit well within this.
 constexpr std::uintmax_t kMaxFileBytes = std::uintmax_t{4} << 30;
@@ -61,12 +65,8 @@ class WarningSink {
 };
 
 std::string read_whole_file(const std::string& path) {
+  if (const std::string why = unreadable_file_reason(path, "an OBJ file"); !why.empty()) fail(path, why);
   std::error_code ec;
-  const auto status = fs::status(path, ec);
-  if (!fs::exists(status)) fail(path, "file not found");
-  if (fs::is_directory(status)) fail(path, "is a directory, not an OBJ file");
-  // A FIFO, a terminal or /dev/zero would block or never end.
-  if (!fs::is_regular_file(status)) fail(path, "is not a regular file");
   if (const auto size = fs::file_size(path, ec); !ec && size > kMaxFileBytes) {
     fail(path, "file is larger than the limit of " + std::to_string(kMaxFileBytes >> 30) + " GiB");
   }
@@ -84,11 +84,13 @@ std::string read_whole_file(const std::string& path) {
 // tinyobjloader reads "nan" and "inf" as 0 without a word, so non-finite coordinates written as
 // text are caught here (overflowing literals such as 1e999 become infinities and are caught after
 // parsing), with malformed numbers and face indices (check_numbers, check_face). The same pass
-// collects the mtllib names, to resolve texture paths per MTL file, and counts face lines so that an
-// enormous file is refused before it is parsed.
+// collects the mtllib names, to resolve texture paths per MTL file, and counts the triangles the
+// faces will make (a face of n corners makes n - 2) so that an enormous file is refused before it
+// is parsed (counting face lines, 12,000 lines of 4,096 corners, 100 MB, had passed and made 50
+// million triangles in tinyobjloader's quadratic triangulation first).
 struct PreScan {
   std::vector<std::string> mtllibs;
-  std::size_t face_lines = 0;
+  std::size_t triangles = 0;
   std::size_t short_faces = 0, first_short_face_line = 0;  // fewer than 3 corners: tinyobjloader skips them
 };
 
@@ -198,13 +200,13 @@ PreScan prescan(const std::string& text, const std::string& path) {
              (line.size() == kw.size() || line[kw.size()] == ' ' || line[kw.size()] == '\t' || line[kw.size()] == '\r');
     };
     if (starts("f")) {
-      ++scan.face_lines;
       const int corners = check_face(line.substr(1), path, line_no, range);
       if (corners > kMaxFaceCorners) {
         fail(path, "face with " + std::to_string(corners) + " corners, more than " + std::to_string(kMaxFaceCorners) +
                        " (line " + std::to_string(line_no) + ")");
       }
       if (corners < 3 && scan.short_faces++ == 0) scan.first_short_face_line = line_no;
+      if (corners >= 3) scan.triangles += static_cast<std::size_t>(corners - 2);
     } else if (starts("v") || starts("vn") || starts("vt")) {
       const std::size_t kw = std::min(line.find_first_of(" \t\r"), line.size());
       if (line.find_first_of("nNiI", kw) != std::string_view::npos) {
@@ -268,15 +270,14 @@ class MtlReader : public tinyobj::MaterialReader {
     const std::size_t first = name.find_first_not_of(" \t\r"), last = name.find_last_not_of(" \t\r");
     if (first == std::string::npos) return false;
     const fs::path path = dir_ / name.substr(first, last - first + 1);
-    std::error_code ec;
-    const auto status = fs::status(path, ec);
-    if (!fs::exists(status)) {
-      if (warn) *warn += "Material file [ " + path.string() + " ] not found.\n";
+    if (const std::string why = unreadable_file_reason(path.string(), "an MTL file"); !why.empty()) {
+      if (warn) *warn += "Material file [ " + path.string() + " ] " + (why == "file not found" ? "not found." : why + "; ignored.") + "\n";
       return false;
     }
-    const auto size = fs::is_regular_file(status) ? fs::file_size(path, ec) : 0;
-    if (!fs::is_regular_file(status) || ec || size > kMaxFileBytes) {
-      if (warn) *warn += "Material file [ " + path.string() + " ] is not a regular file of at most 4 GiB; ignored.\n";
+    std::error_code ec;
+    const auto size = fs::file_size(path, ec);
+    if (ec || size > kMaxFileBytes) {
+      if (warn) *warn += "Material file [ " + path.string() + " ] is larger than 4 GiB; ignored.\n";
       return false;
     }
     std::ifstream file(path, std::ios::binary);
@@ -437,7 +438,7 @@ Model load_obj(const std::string& path, LoadWarnings* warnings) {
   // A UTF-8 byte order mark would make the first line's keyword unknown to tinyobjloader.
   if (text.size() >= 3 && text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);
   const PreScan scan = prescan(text, path);
-  if (scan.face_lines > kMaxTriangles) fail(path, "more than 50 million faces");
+  if (scan.triangles > kMaxTriangles) fail(path, "more than 50 million triangles");
   if (scan.short_faces > 0) {
     warn.add(path + ": " + std::to_string(scan.short_faces) + " face" + (scan.short_faces == 1 ? "" : "s") +
              " with fewer than 3 corners skipped (the first at line " + std::to_string(scan.first_short_face_line) + ")");
@@ -557,7 +558,6 @@ Model load_obj(const std::string& path, LoadWarnings* warnings) {
         const CornerKey key{ix.vertex_index, ix.normal_index, ix.texcoord_index};
         auto [it, fresh] = corners.try_emplace(key, static_cast<uint32_t>(positions.size()));
         if (fresh) {
-          if (positions.size() >= kMaxVertices) fail(path, "more than 2^31 vertices");
           const double* p = &attrib.vertices[3 * static_cast<std::size_t>(ix.vertex_index)];
           positions.emplace_back(p[0], p[1], p[2]);
           position_vertex.push_back(static_cast<std::size_t>(ix.vertex_index));

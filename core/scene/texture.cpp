@@ -3,15 +3,14 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
-#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <stdexcept>
-#include <system_error>
 
 #include <stb/stb_image.h>
 
 #include "pipeline/framebuffer.h"
+#include "util/input_file.h"
 
 namespace tr {
 
@@ -43,12 +42,7 @@ bool png_header_size(const std::string& path, int& w, int& h) {
 }  // namespace
 
 Texture load_texture(const std::string& path, std::size_t max_texels) {
-  std::error_code ec;
-  const auto status = std::filesystem::status(path, ec);
-  if (!std::filesystem::exists(status)) fail(path, "file not found");
-  if (std::filesystem::is_directory(status)) fail(path, "is a directory, not an image");
-  // stb_image would block on a FIFO or read a device forever.
-  if (!std::filesystem::is_regular_file(status)) fail(path, "is not a regular file");
+  if (const std::string why = unreadable_file_reason(path, "an image"); !why.empty()) fail(path, why);
 
   // The header is enough to refuse an enormous image before stb allocates for it.
   int w = 0, h = 0, channels = 0;
