@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "present/console_presenter.h"
+#include "present/png_writer.h"
 #include "renderer.h"
 #include "scene/canonical_scenes.h"
 #include "scene/mesh.h"
@@ -189,6 +190,22 @@ TEST(HandBuilt, UnusableScenesAreRefused) {
   c = std::move(b);
   EXPECT_EQ(b.width(), 0);
   EXPECT_EQ(c.width(), 64);
+}
+
+// An image too large for the PNG encoder's int sizes is refused before a pixel is read (the row
+// size 4 * width had been formed in int: undefined past 2^29 pixels a row).
+TEST(HandBuilt, APngTooLargeToEncodeIsRefused) {
+  const uint32_t one = 0;
+  for (const auto& [w, h] : {std::pair{1 << 29, 1}, std::pair{1 << 16, 1 << 13}}) {
+    const ImageView huge{&one, w, h, w};
+    try {
+      write_png("/dev/null", huge);
+      ADD_FAILURE() << w << "x" << h << " was encoded";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("cannot write PNG of " + std::to_string(w) + "x" + std::to_string(h)),
+                std::string::npos) << e.what();
+    }
+  }
 }
 
 // The renderer's configuration is checked the same way by the constructor and the setters, and the

@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <cerrno>
+#include <climits>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -13,6 +14,7 @@
 #include <memory>
 #include <new>
 #include <stdexcept>
+#include <string>
 
 #include <stb/stb_image.h>
 #include <stb/stb_image_write.h>
@@ -24,6 +26,7 @@ namespace {
 // Writes all of `bytes` to f and closes it (unless it is stdout); the errno of the first failure, or 0.
 int write_and_close(std::FILE* f, const std::vector<unsigned char>& bytes) {
   int reason = 0;
+  errno = 0;  // (a short write need not set it: an earlier call's error would be reported)
   if (std::fwrite(bytes.data(), 1, bytes.size(), f) != bytes.size() || std::fflush(f) != 0) reason = errno ? errno : EIO;
   if (f != stdout && std::fclose(f) != 0 && reason == 0) reason = errno ? errno : EIO;
   return reason;
@@ -127,6 +130,11 @@ void write_png(const std::string& path, const ImageView& image) {
   }
   // Unpacked explicitly rather than reinterpreted, so the byte order is right on any host.
   const std::size_t w = static_cast<std::size_t>(image.width), h = static_cast<std::size_t>(image.height);
+  // stb_image_write sizes its rows (4 w bytes) and its filtered image ((4 w + 1) h) in int.
+  if (w > (INT_MAX - 1) / 4 || (4 * w + 1) * h > INT_MAX) {
+    throw std::invalid_argument(path + ": cannot write PNG of " + std::to_string(w) + "x" + std::to_string(h) +
+                                " pixels (at most 2 GiB of rows)");
+  }
   std::vector<unsigned char> bytes(w * h * 4);
   unsigned char* out = bytes.data();
   for (int y = 0; y < image.height; ++y) {
