@@ -365,6 +365,8 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
 
   const bool banded = parallel && total_tris * static_cast<std::size_t>(threads) <= kBandedMaxTriangleWork &&
                       settings.primitives == PrimitiveMode::Triangles && grid.tiles_y >= threads;
+  stats.threads = parallel ? threads : 1;
+  stats.banded = banded;
   if (banded) {
     render_banded(scene, grid, fb, threads, total_tris, stats.stages);
     for (std::size_t b = 0; b < static_cast<std::size_t>(threads); ++b) stats.add_geometry(bands[b].stats);

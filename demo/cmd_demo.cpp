@@ -418,16 +418,16 @@ void Demo::draw_hud() {
   const FrameStats& s = frame_stats_;
   const int w = slots_[0].fb.width(), h = slots_[0].fb.height();
   char line[512];
-  // Most telling first, since a narrow terminal clips the end.
+  // Most telling first, since a narrow terminal clips the end (where "paused" had been lost).
   std::snprintf(line, sizeof line,
-                " %s | %.0f fps | %.2f ms render, %.2f ms present | %s %s | %s x%d tile %d | %.1f KB/frame | "
-                "triangles: %llu drawn, %llu culled, %llu clipped%s",
-                model_label(models_[std::size_t(model_)]).c_str(), hud_fps_, last_render_ms_, last_present_ms_,
+                " %s%s | %.0f fps | %.2f ms render, %.2f ms present | %s %s | %s x%d tile %d | %.1f KB/frame | "
+                "triangles: %llu drawn, %llu culled, %llu clipped",
+                model_label(models_[std::size_t(model_)]).c_str(), paused_ ? " | paused" : "", hud_fps_, last_render_ms_, last_present_ms_,
                 look_name(settings_), projection_ == Projection::Perspective ? "persp" : "ortho",
                 backend_name(renderer_->backend()), renderer_->threads(), renderer_->tile_size_for(w, h),
                 double(last_bytes_) / 1024.0, (unsigned long long)s.drawn,
                 (unsigned long long)(s.culled_instance + s.culled_backface + s.culled_outside),
-                (unsigned long long)s.clipped, paused_ ? " | paused" : "");
+                (unsigned long long)s.clipped);
   presenter_->draw_text(0, 0, line, kHudFg, kHudBg);
 }
 

@@ -92,7 +92,6 @@ std::vector<uint32_t> overdraw_image(const Framebuffer& fb, std::string& summary
 
 int run_render(RenderOptions& o) {
   if (o.scene.empty() == o.model.empty()) throw CLI::ValidationError("render", "give exactly one of --scene or --model");
-  if (o.view != "color" && o.view != "depth" && o.view != "overdraw") throw CLI::ValidationError("--view", "must be color, depth or overdraw");
   // What is printed goes to stderr when the PNG goes to stdout ("-", or a path that is stdout's file).
   const bool png_on_stdout = !o.out.empty() && writes_to_stdout(o.out);
   std::FILE* const messages = png_on_stdout ? stderr : stdout;
@@ -104,7 +103,7 @@ int run_render(RenderOptions& o) {
   int width = 1920, height = 1080;
   if (!o.scene.empty()) {
     spec = find_scene(o.scene);
-    if (!spec) throw std::invalid_argument("unknown scene '" + o.scene + "' (known: " + canonical_scene_list() + ")");
+    if (!spec) throw CLI::ValidationError("--scene", "unknown scene '" + o.scene + "' (known: " + canonical_scene_list() + ")");
     width = spec->width;
     height = spec->height;
   }
@@ -191,8 +190,9 @@ int run_render(RenderOptions& o) {
     write_png(o.out, ImageView{img.data(), width, height, width});
   }
   if (!summary.empty()) std::fprintf(messages, "%s\n", summary.c_str());
-  std::fprintf(messages, "wrote %s (%dx%d, %s, %s)\n", o.out == "-" ? "standard output" : o.out.c_str(), width, height,
-               o.view.c_str(), backend_name(renderer.backend()));
+  std::fprintf(messages, "wrote %s (%dx%d, %s, %s, %s, tile %d)\n", o.out == "-" ? "standard output" : o.out.c_str(), width,
+               height, o.view.c_str(), backend_name(renderer.backend()), count_of(renderer.threads(), "thread").c_str(),
+               renderer.tile_size_for(width, height));
   return 0;
 }
 
@@ -208,7 +208,7 @@ Command add_render_command(CLI::App& app) {
       ->transform(whole_number_in(1, 1000000))
       ->excludes(frame);
   cmd->add_option("--size", o->size, "Frame size WxH (default: the scene's)")->check(kNotEmpty);
-  cmd->add_option("--view", o->view, "What to write: color, depth or overdraw");
+  cmd->add_option("--view", o->view, "What to write: color, depth or overdraw")->check(CLI::IsMember({"color", "depth", "overdraw"}));
   cmd->add_option("--out", o->out,
                   "PNG file to write (- for standard output; default: SCENE-frameK.png, or model-frameK.png, with -depth "
                   "or -overdraw for those views, in the working directory; with --frames, none unless given)")

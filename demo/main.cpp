@@ -26,12 +26,21 @@ int main(int argc, char** argv) {
   add(tr::cli::add_demo_command);
   add(tr::cli::add_check_command);
   add(tr::cli::add_info_command);
+  // What was printed must have reached standard output (a full disk, a closed descriptor): a help
+  // text or a check's report that cannot be read is no answer.
+  const auto stdout_failed = [] {
+    if (std::fflush(stdout) == 0 && !std::ferror(stdout)) return false;
+    std::fprintf(stderr, "tilerast: error: writing to standard output: %s\n", std::strerror(errno));
+    return true;
+  };
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
+    const int status = app.exit(e);
+    return stdout_failed() ? 1 : status;
   } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
+    const int status = app.exit(e);
+    return stdout_failed() ? 1 : status;
   } catch (const CLI::ParseError& e) {
     // CLI11 reports a first word that is no command as a missing subcommand, without the word.
     const auto is_command = [&](const char* word) {
@@ -63,14 +72,15 @@ int main(int argc, char** argv) {
     for (auto& [sub, run] : commands) {
       if (!sub->parsed()) continue;
       const int status = run();
-      // What was printed must have reached standard output (a full disk, a closed descriptor): the
-      // report of a check that cannot be read is no report. check's errors are 2, as cmp's.
-      if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
-        std::fprintf(stderr, "tilerast: error: writing to standard output: %s\n", std::strerror(errno));
-        if (status == 0) return sub->get_name() == "check" ? 2 : 1;
-      }
+      // (check's errors are 2, as cmp's.)
+      if (stdout_failed() && status == 0) return sub->get_name() == "check" ? 2 : 1;
       return status;
     }
+  } catch (const CLI::ParseError& e) {
+    // An option's value that only the command could check (render's --size): a usage error, as
+    // those the parse finds.
+    std::fprintf(stderr, "tilerast: error: %s\n", e.what());
+    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tilerast: error: %s\n", e.what());
     return 1;

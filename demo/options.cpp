@@ -26,7 +26,7 @@ void CommonOptions::add_engine_to(CLI::App& cmd) {
       ->check(CLI::IsMember({"auto", "scalar", "sse41", "avx2", "avx512"}));
   cmd.add_option("--threads", threads, "Worker threads (0 = every core)")->transform(whole_number_in(0, kMaxThreads));
   cmd.add_option("--tile-size", tile_size, "Tile side in pixels: 16, 32, 64 or 128 (0 = automatic)")
-      ->check(kTileSide);
+      ->transform(kTileSide);
 }
 
 void CommonOptions::add_settings_to(CLI::App& cmd) {
@@ -105,8 +105,14 @@ std::vector<int> list_numbers(const std::vector<std::string>& lists) {
 
 const CLI::Validator kTileSide(
     [](std::string& s) {
-      const bool listed = s == "0" || s == "16" || s == "32" || s == "64" || s == "128";
-      return listed ? std::string() : "'" + s + "' is not 0, 16, 32, 64 or 128";
+      // A whole number first, as every other number is read ("016" is 16), then one of the sides.
+      const CLI::Validator number = whole_number_in(0, 128);
+      std::string decimal = s;
+      const bool listed = number(decimal).empty() &&
+                          (decimal == "0" || decimal == "16" || decimal == "32" || decimal == "64" || decimal == "128");
+      if (!listed) return "'" + s + "' is not 0, 16, 32, 64 or 128";
+      s = decimal;
+      return std::string();
     },
     "{0,16,32,64,128}", "tile side");
 
@@ -134,8 +140,11 @@ RendererConfig CommonOptions::renderer_config() const {
     c.backend = best_backend();
   } else {
     const auto b = parse_backend(backend);
-    if (!b) throw std::invalid_argument("unknown backend '" + backend + "'");
-    if (!backend_supported(*b)) throw std::invalid_argument("backend " + backend + " is not supported by this CPU (it has: " + cpu_isa_summary() + ")");
+    // (Usage errors, as the parse's own: exit status 2.)
+    if (!b) throw CLI::ValidationError("--backend", "unknown backend '" + backend + "'");
+    if (!backend_supported(*b)) {
+      throw CLI::ValidationError("--backend", "backend " + backend + " is not supported by this CPU (it has: " + cpu_isa_summary() + ")");
+    }
     c.backend = *b;
   }
   c.threads = threads;
@@ -185,7 +194,8 @@ void print_stats(const FrameStats& s, std::FILE* to) {
       (unsigned long long)s.dropped_degenerate, (unsigned long long)s.dropped_empty, (unsigned long long)s.drawn,
       (unsigned long long)s.screen_triangles, (unsigned long long)s.bin_entries, (unsigned long long)s.full_tile_entries,
       (unsigned long long)s.pixels_covered, (unsigned long long)s.pixels_shaded);
-  print_stages("stages (ms):", s.stages, to);
+  const std::string title = "stages (ms, " + std::string(s.banded ? "banded, " : "") + count_of(s.threads, "thread") + "):";
+  print_stages(title.c_str(), s.stages, to);
 }
 
 void print_stages(const char* title, const StageTimes& t, std::FILE* to) {

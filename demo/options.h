@@ -21,7 +21,7 @@ struct CommonOptions {
   void add_settings_to(CLI::App& cmd);  // --primitives, --cull and --bilinear only
   void add_engine_to(CLI::App& cmd);    // --backend, --threads and --tile-size only
   RenderSettings settings(ShadingMode scene_default) const;
-  RendererConfig renderer_config() const;  // throws std::invalid_argument for a backend the CPU lacks
+  RendererConfig renderer_config() const;  // throws CLI::ValidationError for a backend the CPU lacks
   Projection projection_kind() const;
 };
 
@@ -33,7 +33,7 @@ extern const CLI::Validator kNotEmpty;
 // range 0 to 256"): "'abc' is not a whole number (0 to 256)", "300 is outside 0 to 256". Decimal only
 // ("010" is 10, "0x10" is refused). A transform: give it with ->transform, not ->check.
 CLI::Validator whole_number_in(long long lo, long long hi);
-extern const CLI::Validator kTileSide;  // 0, 16, 32, 64 or 128, written as such ("016" is refused)
+extern const CLI::Validator kTileSide;  // 0, 16, 32, 64 or 128, decimal ("016" is 16); a transform
 
 // A comma-separated list option (check's --scene a,b), as ->transform(list_of_items(item)) on a
 // std::vector<std::string> option without a delimiter: each argument's items trimmed of spaces,

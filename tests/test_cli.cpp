@@ -94,6 +94,12 @@ TEST(Cli, UnknownSceneListsTheKnownOnes) {
   const Result r = run("render --scene no-such-scene --out /dev/null");
   expect_error(r, "unknown scene 'no-such-scene'");
   EXPECT_NE(r.out.find("spot-console"), std::string::npos) << r.out;
+  // Usage errors all exit 2, whether the parse or the command finds them (these had exited 1).
+  EXPECT_EQ(r.code, 2);
+  const Result view = run("render --scene spot-console --view bogus --out /dev/null");
+  expect_error(view, "--view: bogus not in {color,depth,overdraw}");
+  EXPECT_EQ(view.code, 2);
+  EXPECT_EQ(run("render --out /dev/null").code, 2);
 }
 
 TEST(Cli, MissingAndMalformedModels) {
@@ -125,7 +131,9 @@ TEST(Cli, BadSizes) {
   const std::string out = " --out '" + dir.file("x.png") + "'";
   expect_error(run("render --scene spot-console --size 0x0" + out), "--size");
   expect_error(run("render --scene spot-console --size 99999x10" + out), "--size");
-  expect_error(run("render --scene spot-console --size abc" + out), "expected WxH");
+  const Result abc = run("render --scene spot-console --size abc" + out);
+  expect_error(abc, "expected WxH");
+  EXPECT_EQ(abc.code, 2) << "a usage error, as those the parse finds";
   expect_error(run("render --scene spot-console --size 10x10x" + out), "--size");
   // Sides past int were wrapped round (4294967360 was 64); signs and spaces are not sizes.
   expect_error(run("render --scene spot-console --size 4294967360x10" + out), "4294967360x10 is outside 1x1 .. 8192x8192");
@@ -155,6 +163,12 @@ TEST(Cli, UnwrittenStandardOutputIsAnError) {
     EXPECT_NE(c.out.find("tilerast: error: writing to standard output: "), std::string::npos) << c.out;
     const Result i = shell("(" + bin + " info " + to + ") 2>&1");
     EXPECT_EQ(i.code, 1) << to << ": " << i.out;
+    // A help text that was not written is no help (CLI11 alone exited 0).
+    for (const std::string help : {" --help ", " render --help "}) {
+      const Result h = shell("(" + bin + help + to + ") 2>&1");
+      EXPECT_EQ(h.code, 1) << help << to << ": " << h.out;
+      EXPECT_NE(h.out.find("tilerast: error: writing to standard output: "), std::string::npos) << h.out;
+    }
   }
 }
 
@@ -198,6 +212,12 @@ TEST(Cli, BadNumbers) {
   ASSERT_EQ(run("render --scene spot-console --frame 010 --out '" + padded + "'").code, 0);
   std::ifstream a(ten, std::ios::binary), b(padded, std::ios::binary);
   EXPECT_TRUE(std::string(std::istreambuf_iterator<char>(a), {}) == std::string(std::istreambuf_iterator<char>(b), {}));
+  // A tile side is a decimal number too ("016" had been refused where "--threads 010" was ten).
+  const Result tile = run("render --scene spot-console --tile-size 016 -v --out '" + padded + "'");
+  EXPECT_EQ(tile.code, 0) << tile.out;
+  EXPECT_NE(tile.out.find(", tile 16)"), std::string::npos) << tile.out;
+  EXPECT_EQ(run("check --scene spot-console --frame 0 --threads 1 --tile-size 016,0032").code, 0);
+  expect_error(run("render --scene spot-console --tile-size 0x10"), "--tile-size: '0x10' is not 0, 16, 32, 64 or 128");
 }
 
 // --out - (or a path that is stdout's own file) puts the PNG on standard output, and whatever is
@@ -344,8 +364,15 @@ TEST(Cli, FramesPrintsOneTimingLine) {
   // -v adds the last frame's statistics and each stage's median over the frames.
   const Result v = run("render --scene spot-console --frames 3 -v");
   ASSERT_EQ(v.code, 0) << v.out;
-  for (const char* line : {"\nstages (ms): prepare ", "\nstages (median ms): prepare "}) EXPECT_NE(v.out.find(line), std::string::npos) << line << v.out;
+  for (const char* line : {"\nstages (ms, ", "\nstages (median ms): prepare "}) EXPECT_NE(v.out.find(line), std::string::npos) << line << v.out;
   for (const char* word : {", vertex ", ", primitive ", ", raster ", ", lines "}) EXPECT_NE(v.out.find(word), std::string::npos) << word << v.out;
+  // ... and how the frame ran: a frame too small to share on the calling thread alone.
+  EXPECT_NE(run("render --scene spot-console --frames 1 -v --threads 2").out.find("\nstages (ms, banded, 2 threads): "),
+            std::string::npos);
+  EXPECT_NE(run("render --scene spot-console --frames 1 -v --threads 2 --size 64x64").out.find("\nstages (ms, 1 thread): "),
+            std::string::npos);
+  EXPECT_NE(run("render --scene sphere-1m --frames 1 -v --threads 2 --size 64x64").out.find("\nstages (ms, 2 threads): "),
+            std::string::npos);
   // The PNG of --frames N is frame N - 1's: a --frame beside it would be ignored.
   expect_error(run("render --scene spot-console --frames 3 --frame 5"), "--frame excludes --frames");
 }

@@ -38,6 +38,11 @@ struct FrameStats {
   uint64_t pixels_shaded = 0;       // fragments written
   uint64_t lines_drawn = 0;
   StageTimes stages;
+  // How the frame ran: on how many threads (a frame too small to share runs on the calling thread
+  // alone, whatever the renderer's count), and whether banded (each worker its own tile rows, every
+  // stage) or shared (each stage over all workers), see renderer.cpp.
+  int threads = 1;
+  bool banded = false;
 
   void add_geometry(const FrameStats& o) {
     triangles_submitted += o.triangles_submitted;
