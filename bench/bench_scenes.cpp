@@ -77,6 +77,7 @@ void scene_frames(benchmark::State& state, const SceneSpec* spec, Backend backen
     shaded += double(stats.pixels_shaded);
     drawn += double(stats.drawn);
     culled += double(stats.culled_backface + stats.culled_outside + stats.culled_instance);
+    stages.band_start += stats.stages.band_start;
     stages.vertex += stats.stages.vertex;
     stages.primitive += stats.stages.primitive;
     stages.raster += stats.stages.raster;
@@ -88,6 +89,7 @@ void scene_frames(benchmark::State& state, const SceneSpec* spec, Backend backen
   state.counters["drawn"] = C(drawn, C::kAvgIterations);
   state.counters["culled"] = C(culled, C::kAvgIterations);
   // Where the frame's time goes (StageTimes: of the band that ended last in a banded frame).
+  state.counters["band_start_ms"] = C(stages.band_start, C::kAvgIterations);
   state.counters["vertex_ms"] = C(stages.vertex, C::kAvgIterations);
   state.counters["primitive_ms"] = C(stages.primitive, C::kAvgIterations);
   state.counters["raster_ms"] = C(stages.raster, C::kAvgIterations);

@@ -82,7 +82,7 @@ struct Band {
   std::vector<VertexBuffer> vertices;
   ChunkBins bins;
   FrameStats stats;
-  double vertex_end = 0, primitive_end = 0, raster_end = 0;  // ms from the frame's start
+  double start = 0, vertex_end = 0, primitive_end = 0, raster_end = 0;  // ms from the frame's start
   // What the cull pass of share b (the b-th slice of each instance's triangles) found to reach each
   // band: lists[instance * band_count + band] (cull_for_bands).
   std::vector<BandList> lists;
@@ -561,6 +561,7 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
   pool.run([&] {
     pool.for_each(n, [&](std::size_t b, int slot) {
       Band& band = bands[b];
+      band.start = ms_between(frame_start, Clock::now());
       band.vertices.resize(instances.size());
       band.bins.reset(tiles, total_tris / n + 1);
       band.stats = FrameStats{};
@@ -642,7 +643,8 @@ void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Fra
   const Band* last = &bands[0];
   for (std::size_t b = 1; b < n; ++b)
     if (bands[b].raster_end > last->raster_end) last = &bands[b];
-  times.vertex = last->vertex_end;
+  times.band_start = last->start;
+  times.vertex = last->vertex_end - last->start;
   times.primitive = last->primitive_end - last->vertex_end;
   times.raster = last->raster_end - last->primitive_end;
   // What this frame would need of one band dealt every row: all its bin entries (each belongs to

@@ -156,8 +156,8 @@ int run_render(RenderOptions& o) {
         return median_of(v);
       };
       print_stages("stages (median ms):",
-                   {stage_median(&StageTimes::prepare), stage_median(&StageTimes::vertex), stage_median(&StageTimes::primitive),
-                    stage_median(&StageTimes::raster), stage_median(&StageTimes::lines)},
+                   {stage_median(&StageTimes::prepare), stage_median(&StageTimes::band_start), stage_median(&StageTimes::vertex),
+                    stage_median(&StageTimes::primitive), stage_median(&StageTimes::raster), stage_median(&StageTimes::lines)},
                    messages);
     }
   } else {

@@ -199,8 +199,10 @@ void print_stats(const FrameStats& s, std::FILE* to) {
 }
 
 void print_stages(const char* title, const StageTimes& t, std::FILE* to) {
-  std::fprintf(to, "%s prepare %.3f, vertex %.3f, primitive %.3f, raster %.3f, lines %.3f\n", title, t.prepare, t.vertex,
-              t.primitive, t.raster, t.lines);
+  char band[64] = "";
+  if (t.band_start > 0) std::snprintf(band, sizeof band, ", band start %.3f", t.band_start);
+  std::fprintf(to, "%s prepare %.3f%s, vertex %.3f, primitive %.3f, raster %.3f, lines %.3f\n", title, t.prepare, band,
+               t.vertex, t.primitive, t.raster, t.lines);
 }
 
 }  // namespace tr::cli

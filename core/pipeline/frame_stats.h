@@ -7,9 +7,12 @@ namespace tr {
 // pipeline the stages follow one another (each ends when its last worker does). In a banded frame
 // every worker runs them all for its own rows; the times are those of the band that ended last,
 // the frame's critical path (its primitive stage includes the wait for the other workers' shares of
-// the cull pass). They add up to a little less than the frame (the hand-offs between stages).
+// the cull pass), and band_start is how long after the frame's start that band began (a worker
+// waking up, or one that drew another band first: on a loaded machine this had been counted as
+// the vertex stage). They add up to a little less than the frame (the hand-offs between stages).
 struct StageTimes {
   double prepare = 0;    // instance culling, draw states, buffers
+  double band_start = 0; // banded frames: until the band that ended last began (0 otherwise)
   double vertex = 0;     // transform, outcodes, projection and snapping of every vertex
   double primitive = 0;  // early tests, clipping, setup, binning and sorting the bins
   double raster = 0;     // the tiles: clear, coverage, depth, shading
