@@ -45,12 +45,18 @@ def run_once(binary, regex, min_time, cpus=None):
         report = json.loads(done.stdout)
     except json.JSONDecodeError as e:
         sys.exit(f"ab_compare: {binary} did not print JSON ({e})")
-    times = {}
+    times, errored = {}, []
     for b in report.get("benchmarks", []):
-        if b.get("run_type", "iteration") == "iteration":
-            times[b["name"]] = b["real_time"] * UNIT_MS[b.get("time_unit", "ns")]
+        if b.get("run_type", "iteration") != "iteration":
+            continue
+        if b.get("error_occurred"):  # (skipped on this machine: no time to compare)
+            errored.append(f"{b['name']} ({b.get('error_message', 'error')})")
+            continue
+        times[b["name"]] = b["real_time"] * UNIT_MS[b.get("time_unit", "ns")]
+    if errored:
+        print(f"ab_compare: left out of {binary}'s run: {', '.join(errored)}", file=sys.stderr)
     if not times:
-        sys.exit(f"ab_compare: no benchmark of {binary} matches {regex!r}")
+        sys.exit(f"ab_compare: no benchmark of {binary} that matches {regex!r} ran")
     return times
 
 
@@ -74,6 +80,8 @@ def main():
         print(f"round {r + 1}/{args.rounds} done", file=sys.stderr)
 
     names = [n for n in samples["base"] if n in samples["new"]]
+    if not names:
+        sys.exit("ab_compare: the two builds ran no benchmark in common")
     width = max(len(n) for n in names)
     print(f"{'benchmark':<{width}}  {'base median':>11}  {'base min':>9}  {'new median':>10}  {'new min':>9}  {'new/base':>8}")
     for n in names:

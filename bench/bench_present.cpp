@@ -79,9 +79,9 @@ void run(benchmark::State& state, ColorMode mode, bool naive, bool full) {
     cells += double(p.last_stats().cells_changed);
   }
   state.counters["bytes/frame"] = benchmark::Counter(bytes, benchmark::Counter::kAvgIterations);
-  state.counters["cells/frame"] = benchmark::Counter(cells, benchmark::Counter::kAvgIterations);
+  state.counters["cells_changed/frame"] = benchmark::Counter(cells, benchmark::Counter::kAvgIterations);
   state.counters["naive_bytes/frame"] = naive_bytes_per_frame(seq, mode);
-  state.counters["MB/s"] =
+  state.counters["bytes/s"] =
       benchmark::Counter(bytes, benchmark::Counter::kIsRate, benchmark::Counter::kIs1000);
 }
 

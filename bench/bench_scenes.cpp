@@ -1,13 +1,17 @@
 // The canonical scenes (SCENES.md) frame by frame, a raster-only fill-rate sweep, per-stage timings
 // and the console presenter on the real spot-console frames. Families (for --benchmark_filter):
 //   Scene/<scene>/<backend>/threads:<n>   whole frames, the model turning one degree per iteration
-//                                         (counters vertex_ms, primitive_ms, raster_ms: FrameStats::stages)
+//                                         (counters band_start_ms, vertex_ms, primitive_ms, raster_ms:
+//                                         FrameStats::stages)
+//   SceneFullClear/<scene>/<best>/threads:2  the same frames with every tile cleared each frame, as a
+//                                         freshly allocated target (Framebuffer::forget_clean_tiles)
 //   Fillrate/<backend>/px:<area>          raster only, right triangles of that many pixels, unlit
 //   FillrateShaded/<backend>/px:<area>    the same, textured and Phong-lit
-//   Stage/vertex/<model>/<sse2|avx2>, Stage/setup_bin/<model>[/band:0of2][/quad[:avx512]] (quad: four
-//                                         triangles at a time, the avx2 backend's setup; quad:avx512 the
-//                                         avx512 backend's build of it), Stage/raster/<model>/<backend>,
-//                                         Stage/cull_bands/<model>/<scalar|avx512> (two bands' cull pass)
+//   Stage/vertex/<model>/<sse2|avx2>     (sse2: the vertex stage of every backend but avx2 and avx512)
+//   Stage/setup_bin/<model>[/band:0of2][/quad[:avx512]]
+//                                         (no suffix: the scalar setup; quad: four triangles at a time,
+//                                         the avx2 backend's; quad:avx512 the avx512 backend's build of it)
+//   Stage/raster/<model>/<backend>, Stage/cull_bands/<model>/<scalar|avx512> (two bands' cull pass)
 //   Present/spot-console/...              ConsolePresenter::encode on rendered frames
 //   Machine/cross_core_round_trip         the machine itself (bench_machine.cpp)
 // Models and textures are loaded once (a static SceneBuilder) outside every timed region.
@@ -462,7 +466,7 @@ void present_spot_console(benchmark::State& state, ColorMode mode) {
   state.counters["bytes/frame"] = C(bytes, C::kAvgIterations);
   state.counters["cells_changed/frame"] = C(cells, C::kAvgIterations);
   state.counters["naive_bytes/frame"] = cf.naive_bytes;
-  state.counters["MB/s"] = C(bytes, C::kIsRate, C::kIs1000);
+  state.counters["bytes/s"] = C(bytes, C::kIsRate, C::kIs1000);
 }
 
 // ---------------------------------------------------------------------------------------------

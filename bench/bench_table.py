@@ -55,14 +55,36 @@ def collect_medians(benchmarks, pattern, key_of, name_of=lambda b: b.get("run_na
     return medians, order
 
 
+def load_report(path, tool):
+    """The Google Benchmark JSON report at `path`, without the benchmarks that reported an error
+    (a run skipped for what this machine lacks has no time, and would read as 0 ms); exits with a
+    one-line message naming `tool` when the file is missing or is no such report."""
+    try:
+        with open(path) as f:
+            data = json.load(f)
+    except OSError as e:
+        sys.exit(f"{tool}: cannot read {path}: {e.strerror}")
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        sys.exit(f"{tool}: {path} is not a JSON benchmark report ({e})")
+    if not isinstance(data, dict) or not isinstance(data.get("benchmarks"), list):
+        sys.exit(f"{tool}: {path} is not a Google Benchmark JSON report (no \"benchmarks\" list)")
+    errored = sorted({b.get("run_name", b.get("name", "?")) for b in data["benchmarks"] if b.get("error_occurred")})
+    if errored:
+        print(f"{tool}: left out {len(errored)} benchmark(s) that reported an error: {', '.join(errored)}",
+              file=sys.stderr)
+    data["benchmarks"] = [b for b in data["benchmarks"] if isinstance(b, dict) and "name" in b and not b.get("error_occurred")]
+    return data
+
+
 def main(path, scene_only=False):
-    with open(path) as f:
-        data = json.load(f)
+    data = load_report(path, "bench_table")
     medians, order = collect_medians(data.get("benchmarks", []), NAME,
                                      lambda m: (m.group(1), m.group(2), int(m.group(3))))
     if not medians:
         print("no Scene/ benchmarks in " + path)
-        return 0 if print_other_families(data, scene_only) else 1
+        if not print_other_families(data, scene_only):
+            print("bench_table: no benchmarks of the families it tabulates in " + path)
+        return 0
 
     backends = [b for b in BACKENDS if any(k[1] == b for k in medians)]
     backends += sorted({k[1] for k in medians} - set(backends))
@@ -353,5 +375,11 @@ def print_other_families(data, scene_only=False):
 
 
 if __name__ == "__main__":
-    args = [a for a in sys.argv[1:] if not a.startswith("--")]
-    sys.exit(main(args[0] if args else "build/bench.json", "--scene-only" in sys.argv[1:]))
+    import argparse
+    import signal
+    signal.signal(signal.SIGPIPE, signal.SIG_DFL)  # (| head: end quietly, as a shell tool does)
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("json", nargs="?", default="build/bench.json", help="tilerast_bench's JSON output (default: %(default)s)")
+    ap.add_argument("--scene-only", action="store_true", help="only the Scene/ tables")
+    args = ap.parse_args()
+    sys.exit(main(args.json, args.scene_only))

@@ -143,11 +143,20 @@ int run_render(RenderOptions& o) {
       std::sort(v.begin(), v.end());
       return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
     };
+    // The first frame sizes the buffers and touches their pages (sphere-1m: 486 ms against a 26 ms
+    // median), so it is given on its own and the others' figures are without it.
+    const double first = ms.front();
+    if (ms.size() > 1) {
+      ms.erase(ms.begin());
+      stages.erase(stages.begin());
+    }
+    char after_first[64] = "";
+    if (o.frames > 1) std::snprintf(after_first, sizeof after_first, "; the first frame (not counted) %.3f ms", first);
     const auto [fastest, slowest] = std::minmax_element(ms.begin(), ms.end());
-    std::fprintf(messages, "%s %dx%d %s, %s, tile %d: %s, median %.3f ms, min %.3f ms, max %.3f ms\n",
+    std::fprintf(messages, "%s %dx%d %s, %s, tile %d: %s, median %.3f ms, min %.3f ms, max %.3f ms%s\n",
                 spec ? spec->name.c_str() : o.model.c_str(), width, height, backend_name(renderer.backend()),
                 count_of(renderer.threads(), "thread").c_str(), renderer.tile_size_for(width, height),
-                count_of(o.frames, "frame").c_str(), median_of(ms), *fastest, *slowest);
+                count_of(o.frames, "frame").c_str(), median_of(ms), *fastest, *slowest, after_first);
     // With -v, also each stage's median over the frames (so they need not add up to the frame's median).
     if (o.common.verbose) {
       auto stage_median = [&](double StageTimes::*field) {

@@ -7,7 +7,8 @@
 //
 // --threads: tilerast's threads (default: every core); --gl-threads: LP_NUM_THREADS for llvmpipe
 // (default: the same). llvmpipe reads it once per process, so finding its best setting takes one
-// run per value (bench/run_bench.sh --peer does 1 and 2).
+// run per value (bench/run_bench.sh --peer does 1 and 2). Exits 3 when llvmpipe cannot be had
+// (no EGL display, or another renderer), 2 on a usage error.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -96,8 +97,10 @@ int main(int argc, char** argv) {
   std::string reason;
   std::unique_ptr<tr::peer::GlPeer> gl = tr::peer::GlPeer::create(&reason);
   if (!gl) {
-    std::printf("llvmpipe peer unavailable: %s\n", reason.c_str());
-    return 0;
+    // Exit 3, not 0: a script must be able to tell a comparison that did not happen (usage errors
+    // are 2).
+    std::fprintf(stderr, "tilerast_peer: llvmpipe peer unavailable: %s\n", reason.c_str());
+    return 3;
   }
   if (!out_dir.empty()) std::filesystem::create_directories(out_dir);
 
