@@ -510,7 +510,7 @@ bool Demo::finish_present() {
     last_presented_ = nullptr;
     output_failed_ = true;
     // A reader that went away (`| head -c 100`) ends the demo cleanly.
-    if (outcome_.err != EPIPE) output_error_ = std::string("writing to stdout: ") + std::strerror(outcome_.err);
+    if (outcome_.err != EPIPE) output_error_ = std::string("writing to standard output: ") + std::strerror(outcome_.err);
     return false;
   }
   return true;
@@ -579,7 +579,7 @@ void Demo::print_statistics(double seconds) const {
 int Demo::run() {
   tty_ = Terminal::is_terminal(kOutFd);
   if (!tty_ && o_.frames == 0) {
-    std::fprintf(stderr, "tilerast: error: stdout is not a terminal (use --frames N to run anyway, or tilerast render for PNG output)\n");
+    std::fprintf(stderr, "tilerast: error: standard output is not a terminal (use --frames N to run anyway, or tilerast render for PNG output)\n");
     return 1;
   }
   ConsolePresenter::Options po;
@@ -770,11 +770,13 @@ Command add_demo_command(CLI::App& app) {
                                              "space pause, q quit)");
   cmd->add_option("models", o->models, "OBJ files to show (default: the five models of the assets directory: spot, cow, bunny, suzanne, teapot)");
   cmd->add_option("--fps", o->fps, "Frame rate cap (0 = as fast as the terminal takes frames)")->transform(whole_number_in(0, 1000));
-  cmd->add_option("--frames", o->frames, "Quit after N frames and print statistics to stderr")->transform(whole_number_in(1, 100000000));
+  CLI::Option* frames =
+      cmd->add_option("--frames", o->frames, "Quit after N frames and print statistics to stderr")->transform(whole_number_in(1, 100000000));
   cmd->add_option("--hud", o->hud, "Status line on the top row: on or off")->check(CLI::IsMember({"on", "off"}));
   cmd->add_option("--dump-last-frame", o->dump_last_frame, "Write the rendered pixels of the last presented frame (without the HUD row) to this PNG")
       ->check(kNotEmpty);
-  cmd->add_flag("--hold", o->hold, "Keep the last frame on screen until q, Esc or a signal");
+  // (Without --frames the run ends only by q or a signal, which would end the hold too.)
+  cmd->add_flag("--hold", o->hold, "With --frames N: keep the last frame on screen until q, Esc or a signal")->needs(frames);
   cmd->add_option("--color", o->color, "truecolor, 256 or auto (from COLORTERM and TERM)")
       ->check(CLI::IsMember({"truecolor", "256", "auto"}));
   cmd->add_option("--glyph", o->glyph, "halfblock (2 pixels per cell) or space (1 pixel per cell)")

@@ -188,12 +188,12 @@ void print_stats(const FrameStats& s, std::FILE* to) {
   std::fprintf(to,
       "triangles: %llu submitted, %llu culled (instance), %llu back-facing, %llu outside, %llu clipped, "
       "%llu invalid, %llu degenerate, %llu empty, %llu drawn\n"
-      "setup: %llu screen triangles, %llu bin entries (%llu whole tiles); pixels: %llu covered, %llu shaded\n",
+      "setup: %llu screen triangles, %llu bin entries (%llu whole tiles); pixels: %llu covered, %llu shaded; %llu wireframe edges\n",
       (unsigned long long)s.triangles_submitted, (unsigned long long)s.culled_instance, (unsigned long long)s.culled_backface,
       (unsigned long long)s.culled_outside, (unsigned long long)s.clipped, (unsigned long long)s.dropped_invalid,
       (unsigned long long)s.dropped_degenerate, (unsigned long long)s.dropped_empty, (unsigned long long)s.drawn,
       (unsigned long long)s.screen_triangles, (unsigned long long)s.bin_entries, (unsigned long long)s.full_tile_entries,
-      (unsigned long long)s.pixels_covered, (unsigned long long)s.pixels_shaded);
+      (unsigned long long)s.pixels_covered, (unsigned long long)s.pixels_shaded, (unsigned long long)s.lines_drawn);
   const std::string title = "stages (ms, " + std::string(s.banded ? "banded, " : "") + count_of(s.threads, "thread") + "):";
   print_stages(title.c_str(), s.stages, to);
 }

@@ -1,6 +1,7 @@
 #pragma once
-// Options shared by `render`, `demo` and `info` (and in part `check`): shading, projection, backend,
-// threads, tiles.
+// Options shared by the commands: `render` and `demo` take them all (add_to), `info` the engine's
+// (add_engine_to: backend, threads, tiles), `check` the settings (add_settings_to: primitives,
+// cull, filter) beside lists of its own.
 #include <cstdio>
 #include <string>
 

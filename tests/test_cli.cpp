@@ -194,6 +194,13 @@ TEST(Cli, DefaultNamesAndTheModelAreNotOverwritten) {
   EXPECT_TRUE(std::string((std::istreambuf_iterator<char>(after)), std::istreambuf_iterator<char>()) == obj);
 }
 
+// --hold is for a run of --frames N (without it only q or a signal ends the run, and the hold with it).
+TEST(Cli, HoldNeedsFrames) {
+  const Result r = run("demo --hold --color truecolor");
+  expect_error(r, "--hold requires --frames");
+  EXPECT_EQ(r.code, 2);
+}
+
 // A number option names what is wrong with its value (CLI11's range check had said "Value abc not in
 // range 0 to 256" of what is no number at all).
 TEST(Cli, BadNumbers) {

@@ -387,7 +387,7 @@ TEST(DemoTmuxNoTerminal, RefusesOrWritesUntilTheReaderLeaves) {
 
   const int refused = std::system((bin + " demo > /dev/null 2>" + d + "/err1").c_str());
   EXPECT_TRUE(WIFEXITED(refused) && WEXITSTATUS(refused) != 0);
-  EXPECT_NE(read_text(d + "/err1").find("stdout is not a terminal"), std::string::npos) << read_text(d + "/err1");
+  EXPECT_NE(read_text(d + "/err1").find("standard output is not a terminal"), std::string::npos) << read_text(d + "/err1");
 
   const std::string piped = "timeout 20 sh -c '(env -u NO_COLOR TERM=xterm-256color " + bin +
                             " demo --frames 3 --size 40x20 2>" + d + "/err2; echo $? > " + d + "/rc2) | head -c 100 > " +

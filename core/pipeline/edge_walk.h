@@ -65,7 +65,7 @@ struct ScanlineWalk {
   EdgeDda lng, sht;       // the long edge, the short side
 };
 
-// Rows a triangle covers: [first_row, end_row).
+// The first row a triangle covers (its rows end at first_centre_at_or_after of its lowest y).
 static inline __attribute__((always_inline)) int32_t triangle_first_row(const ScreenTriangle& t) {
   return first_centre_at_or_after(t.y[0]);  // v0 is the topmost vertex
 }

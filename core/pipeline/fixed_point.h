@@ -28,7 +28,7 @@ static constexpr int64_t floor_div(int64_t n, int64_t d) {
 
 // The first pixel p whose centre lies at or beyond the fixed-point coordinate v:
 // min p with p * 256 + 128 >= v, i.e. ceil((v - 128) / 256). Spans and row ranges are
-// [first_at_or_after(start), first_at_or_after(end)): a centre exactly on a top or left boundary is
+// [first_centre_at_or_after(start), first_centre_at_or_after(end)): a centre exactly on a top or left boundary is
 // in, one on a bottom or right boundary is out (the top-left rule).
 // ceil((v - half) / one) = floor((v - half + one - 1) / one); >> of a negative value is a floor
 // (defined since C++20), so this is one add and one shift.
