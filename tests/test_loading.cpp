@@ -660,8 +660,14 @@ TEST(Loading, TextureRelativeToMtlAndFacesWithoutMaterial) {
   d.write("mats/m.mtl", "newmtl a\nKd 1 1 1\nmap_Kd tex/t.png\n");
   LoadWarnings w;
   const Model m = load_obj(d.write("o.obj", "mtllib mats/m.mtl\n" + std::string(kTriangle) +
-                                               "f 1 2 3\nusemtl a\nf 1 2 3\n"), &w);
+                                               "vt 0 0\nvt 1 0\nvt 0 1\nf 1 2 3\nusemtl a\nf 1/1 2/2 3/3\n"), &w);
   EXPECT_TRUE(w.messages.empty()) << w.messages.front();
+  // A textured face without texture coordinates is drawn with the texel at (0, 0), and said to be.
+  LoadWarnings bare;
+  load_obj(d.write("bare.obj", "mtllib mats/m.mtl\n" + std::string(kTriangle) + "usemtl a\nf 1 2 3\nf 3 2 1\n"), &bare);
+  ASSERT_EQ(bare.messages.size(), 1u);
+  EXPECT_NE(bare.messages[0].find("2 faces of textured materials without texture coordinates; their corners take (0, 0)"),
+            std::string::npos) << bare.messages[0];
   ASSERT_EQ(m.materials.size(), 2u);  // "a" and the default for the first face
   ASSERT_NE(m.materials[0].texture, nullptr);
   EXPECT_EQ(m.materials[0].texture->texel(1, 1), px[3]);

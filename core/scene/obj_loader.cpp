@@ -430,14 +430,25 @@ std::string resolve_texture(const std::string& texname, const fs::path& obj_dir,
   return (dirs.front() / tex).lexically_normal().string();
 }
 
-}  // namespace
+// The file as tinyobjloader reads it, after the checks it does not make (prescan) and with its
+// warnings said (or made errors: a face that lost its indices).
+struct ParsedObj {
+  PreScan scan;
+  fs::path dir;  // the OBJ's directory, which MTL files and textures are relative to
+  tinyobj::attrib_t attrib;
+  std::vector<tinyobj::shape_t> shapes;
+  std::vector<tinyobj::material_t> materials;
+  std::set<std::string> bad_kd;  // materials whose Kd was not a colour (MtlReader::bad_kd)
+  std::size_t triangles = 0;
+};
 
-Model load_obj(const std::string& path, LoadWarnings* warnings) {
-  WarningSink warn(warnings);
+ParsedObj parse_obj(const std::string& path, WarningSink& warn) {
+  ParsedObj obj;
   std::string text = read_whole_file(path);
   // A UTF-8 byte order mark would make the first line's keyword unknown to tinyobjloader.
   if (text.size() >= 3 && text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);
-  const PreScan scan = prescan(text, path);
+  obj.scan = prescan(text, path);
+  const PreScan& scan = obj.scan;
   if (scan.triangles > kMaxTriangles) fail(path, "more than 50 million triangles");
   if (scan.short_faces > 0) {
     warn.add(path + ": " + std::to_string(scan.short_faces) + " face" + (scan.short_faces == 1 ? "" : "s") +
@@ -445,18 +456,14 @@ Model load_obj(const std::string& path, LoadWarnings* warnings) {
   }
   blank_comments(text);
 
-  fs::path obj_dir = fs::path(path).parent_path();
-  if (obj_dir.empty()) obj_dir = ".";
-
-  tinyobj::attrib_t attrib;
-  MtlReader mtl_reader(obj_dir);
-  std::vector<tinyobj::shape_t> shapes;
-  std::vector<tinyobj::material_t> tmaterials;
+  obj.dir = fs::path(path).parent_path();
+  if (obj.dir.empty()) obj.dir = ".";
+  MtlReader mtl_reader(obj.dir);
   std::string tw, te;
   {
     MemoryBuffer buf(text);
     std::istream in(&buf);
-    const bool ok = tinyobj::LoadObj(&attrib, &shapes, &tmaterials, &tw, &te, &in, &mtl_reader,
+    const bool ok = tinyobj::LoadObj(&obj.attrib, &obj.shapes, &obj.materials, &tw, &te, &in, &mtl_reader,
                                      /*triangulate=*/true, /*default_vcols_fallback=*/false);
     if (!ok) {
       const auto lines = split_lines(te);
@@ -473,38 +480,36 @@ Model load_obj(const std::string& path, LoadWarnings* warnings) {
     if (scan.short_faces > 0 && line.find("Degenerated face found") != std::string::npos) continue;  // (said above, with its line)
     warn.add(path + ": " + line);
   }
+  for (const auto& m : obj.materials)
+    if (mtl_reader.bad_kd(m.name)) obj.bad_kd.insert(m.name);
 
-  const std::size_t nv = attrib.vertices.size() / 3, nn = attrib.normals.size() / 3, nt = attrib.texcoords.size() / 2;
+  const std::size_t nv = obj.attrib.vertices.size() / 3;
   for (std::size_t i = 0; i < nv; ++i) {
-    if (!finite3(&attrib.vertices[3 * i])) fail(path, "vertex " + std::to_string(i + 1) + " is not finite");
+    if (!finite3(&obj.attrib.vertices[3 * i])) fail(path, "vertex " + std::to_string(i + 1) + " is not finite");
   }
-  // The used vertices' positions in double, until the model's origin is known.
-  std::vector<glm::dvec3> positions;
-  std::vector<std::size_t> position_vertex;  // the file's vertex of each (for messages)
+  for (const auto& shape : obj.shapes) obj.triangles += shape.mesh.indices.size() / 3;
+  if (obj.triangles == 0) fail(path, "no faces");
+  if (obj.triangles > kMaxTriangles) fail(path, "more than 50 million triangles");
+  if (obj.materials.size() > kMaxMaterials) fail(path, "more than " + std::to_string(kMaxMaterials) + " materials");
+  return obj;
+}
 
-  std::size_t triangles = 0;
-  for (const auto& shape : shapes) triangles += shape.mesh.indices.size() / 3;
-  if (triangles == 0) fail(path, "no faces");
-  if (triangles > kMaxTriangles) fail(path, "more than 50 million triangles");
-  if (tmaterials.size() > kMaxMaterials) fail(path, "more than " + std::to_string(kMaxMaterials) + " materials");
-
-  Model model;
-  model.source = path;
-
-  // Materials, with every texture file loaded at most once per call.
+// The file's materials, in its order, with every texture file loaded at most once.
+std::vector<Material> load_materials(const ParsedObj& obj, const std::string& path, WarningSink& warn) {
+  std::vector<Material> materials;
   std::unordered_map<std::string, std::shared_ptr<const Texture>> texture_cache;
   std::size_t model_texels = 0;
-  for (const auto& tm : tmaterials) {
+  for (const auto& tm : obj.materials) {
     Material m;
     m.name = tm.name;
     m.diffuse = glm::vec3(tm.diffuse[0], tm.diffuse[1], tm.diffuse[2]);
-    if (mtl_reader.bad_kd(tm.name)) m.diffuse = Material{}.diffuse;  // (warned when the MTL was read)
+    if (obj.bad_kd.count(tm.name) != 0) m.diffuse = Material{}.diffuse;  // (warned when the MTL was read)
     if (!std::isfinite(m.diffuse.x) || !std::isfinite(m.diffuse.y) || !std::isfinite(m.diffuse.z)) {
       warn.add(path + ": material '" + tm.name + "': Kd is not finite; using the default colour");
       m.diffuse = Material{}.diffuse;
     }
     if (!tm.diffuse_texname.empty()) {
-      const std::string tex_path = resolve_texture(tm.diffuse_texname, obj_dir, scan.mtllibs);
+      const std::string tex_path = resolve_texture(tm.diffuse_texname, obj.dir, obj.scan.mtllibs);
       auto [it, fresh] = texture_cache.try_emplace(tex_path);
       if (fresh) {
         try {
@@ -516,32 +521,50 @@ Model load_obj(const std::string& path, LoadWarnings* warnings) {
       }
       m.texture = it->second;
     }
-    model.materials.push_back(std::move(m));
+    materials.push_back(std::move(m));
   }
-  const auto default_material = [&]() -> uint16_t {
-    if (model.materials.size() == tmaterials.size()) model.materials.push_back(Material{});
-    return static_cast<uint16_t>(tmaterials.size());
-  };
+  return materials;
+}
 
-  Mesh& mesh = model.mesh;
-  mesh.indices.reserve(3 * triangles);
-  mesh.triangle_material.reserve(triangles);
-  std::unordered_map<CornerKey, uint32_t, CornerKeyHash> corners;
-  corners.reserve(std::min<std::size_t>(3 * triangles, nv * 2 + 16));
-  // Vertices without a usable normal in the file (none given, zero or not finite) get computed ones;
-  // the others keep theirs. (One face without normals had made every normal a computed one.)
+// The mesh of the file's triangles: one vertex per distinct corner (position, normal and texture
+// coordinate indices), its position in double until the model's origin is known (`positions`,
+// with the file's vertex of each for messages; place_positions).
+// `materials` are the file's, and get the default material appended when a face has none.
+struct MeshCorners {
+  std::vector<glm::dvec3> positions;
+  std::vector<std::size_t> position_vertex;
+  // Vertices without a usable normal in the file (none given, zero or not finite), which get
+  // computed ones once the positions are placed; the others keep theirs. (One face without normals
+  // had made every normal a computed one.)
   std::vector<bool> computed_normal;
+};
+MeshCorners build_mesh(const ParsedObj& obj, const std::string& path, std::vector<Material>& materials, Mesh& mesh,
+                       WarningSink& warn) {
+  const tinyobj::attrib_t& attrib = obj.attrib;
+  const std::size_t file_materials = obj.materials.size();
+  const std::size_t nv = attrib.vertices.size() / 3, nn = attrib.normals.size() / 3, nt = attrib.texcoords.size() / 2;
+  const auto default_material = [&]() -> uint16_t {
+    if (materials.size() == file_materials) materials.push_back(Material{});
+    return static_cast<uint16_t>(file_materials);
+  };
+  MeshCorners out;
+  mesh.indices.reserve(3 * obj.triangles);
+  mesh.triangle_material.reserve(obj.triangles);
+  std::unordered_map<CornerKey, uint32_t, CornerKeyHash> corners;
+  corners.reserve(std::min<std::size_t>(3 * obj.triangles, nv * 2 + 16));
+  std::vector<bool>& computed_normal = out.computed_normal;
   bool bad_normals = false;
-  std::size_t bad_uvs = 0;
+  std::size_t bad_uvs = 0, textured_without_uvs = 0;
 
-  for (const auto& shape : shapes) {
+  for (const auto& shape : obj.shapes) {
     const auto& idx = shape.mesh.indices;
     const std::size_t tris = idx.size() / 3;
     for (std::size_t t = 0; t < tris; ++t) {
       const int mat = t < shape.mesh.material_ids.size() ? shape.mesh.material_ids[t] : -1;
-      mesh.triangle_material.push_back(mat >= 0 && static_cast<std::size_t>(mat) < tmaterials.size()
-                                           ? static_cast<uint16_t>(mat)
-                                           : default_material());
+      const uint16_t material = mat >= 0 && static_cast<std::size_t>(mat) < file_materials ? static_cast<uint16_t>(mat)
+                                                                                             : default_material();
+      mesh.triangle_material.push_back(material);
+      bool without_uvs = false;
       for (int c = 0; c < 3; ++c) {
         const tinyobj::index_t& ix = idx[3 * t + c];
         // Relative (negative) indices are already resolved by tinyobjloader; what is left must be in
@@ -555,12 +578,13 @@ Model load_obj(const std::string& path, LoadWarnings* warnings) {
         if (ix.texcoord_index < -1 || (ix.texcoord_index >= 0 && static_cast<std::size_t>(ix.texcoord_index) >= nt)) {
           fail(path, "face index out of range (texture coordinate " + std::to_string(ix.texcoord_index + 1) + " of " + std::to_string(nt) + ")");
         }
+        without_uvs |= ix.texcoord_index < 0;
         const CornerKey key{ix.vertex_index, ix.normal_index, ix.texcoord_index};
-        auto [it, fresh] = corners.try_emplace(key, static_cast<uint32_t>(positions.size()));
+        auto [it, fresh] = corners.try_emplace(key, static_cast<uint32_t>(out.positions.size()));
         if (fresh) {
           const double* p = &attrib.vertices[3 * static_cast<std::size_t>(ix.vertex_index)];
-          positions.emplace_back(p[0], p[1], p[2]);
-          position_vertex.push_back(static_cast<std::size_t>(ix.vertex_index));
+          out.positions.emplace_back(p[0], p[1], p[2]);
+          out.position_vertex.push_back(static_cast<std::size_t>(ix.vertex_index));
           glm::vec3 n(0.0f);
           bool compute = true;
           if (ix.normal_index >= 0) {
@@ -584,30 +608,49 @@ Model load_obj(const std::string& path, LoadWarnings* warnings) {
         }
         mesh.indices.push_back(it->second);
       }
+      if (without_uvs && materials[material].texture) ++textured_without_uvs;
     }
   }
+  if (bad_normals) warn.add(path + ": some normals are not finite; those vertices get normals computed from the faces");
+  if (bad_uvs > 0) warn.add(path + ": " + std::to_string(bad_uvs) + " texture coordinates are not finite; replaced by (0, 0)");
+  // (Drawn with the texel at (0, 0), as other renderers do; said, since it is seldom what was meant.)
+  if (textured_without_uvs > 0) {
+    warn.add(path + ": " + std::to_string(textured_without_uvs) + " face" + (textured_without_uvs == 1 ? "" : "s") +
+             " of textured materials without texture coordinates; their corners take (0, 0)");
+  }
+  return out;
+}
 
-  // Positions as floats, about an origin next to the model when it lies far out (kFarOrigin).
+// The positions as floats, about an origin next to the model when it lies far out (kFarOrigin), and
+// the normals the file did not give computed from them.
+void place_positions(MeshCorners corners, const std::string& path, Model& model) {
   glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
-  for (const glm::dvec3& p : positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
+  for (const glm::dvec3& p : corners.positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
   const glm::dvec3 centre = (lo + hi) * 0.5, extent = hi - lo;
   const double size = std::max({extent.x, extent.y, extent.z});
   if (glm::length(centre) > kFarOrigin * size) model.origin = centre;
-  mesh.positions.reserve(positions.size());
-  for (std::size_t i = 0; i < positions.size(); ++i) {
-    const glm::vec3 p(positions[i] - model.origin);
+  model.mesh.positions.reserve(corners.positions.size());
+  for (std::size_t i = 0; i < corners.positions.size(); ++i) {
+    const glm::vec3 p(corners.positions[i] - model.origin);
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
-      fail(path, "vertex " + std::to_string(position_vertex[i] + 1) + " is beyond the range of floats");
+      fail(path, "vertex " + std::to_string(corners.position_vertex[i] + 1) + " is beyond the range of floats");
     }
-    mesh.positions.push_back(p);
+    model.mesh.positions.push_back(p);
   }
-  std::vector<glm::dvec3>().swap(positions);
+  const std::vector<bool>& computed = corners.computed_normal;
+  if (std::find(computed.begin(), computed.end(), true) != computed.end()) compute_vertex_normals(model.mesh, &computed);
+}
 
-  if (bad_normals) warn.add(path + ": some normals are not finite; those vertices get normals computed from the faces");
-  if (bad_uvs > 0) warn.add(path + ": " + std::to_string(bad_uvs) + " texture coordinates are not finite; replaced by (0, 0)");
-  if (std::find(computed_normal.begin(), computed_normal.end(), true) != computed_normal.end()) {
-    compute_vertex_normals(mesh, &computed_normal);
-  }
+}  // namespace
+
+Model load_obj(const std::string& path, LoadWarnings* warnings) {
+  WarningSink warn(warnings);
+  const ParsedObj obj = parse_obj(path, warn);
+  Model model;
+  model.source = path;
+  model.materials = load_materials(obj, path, warn);
+  MeshCorners corners = build_mesh(obj, path, model.materials, model.mesh, warn);
+  place_positions(std::move(corners), path, model);
   if (model.materials.empty()) model.materials.push_back(Material{});
   model.update_bounds();
   warn.finish();
