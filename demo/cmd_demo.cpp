@@ -170,6 +170,12 @@ class Demo {
   int run();
 
  private:
+  // run's steps: the options checked and everything loaded before the terminal is touched (false:
+  // an error was printed), the frames until the end of the run, and the terminal given back.
+  bool prepare();
+  bool dump_path_usable() const;  // --dump-last-frame can be written (false: an error was printed)
+  void frame_loop();
+  int shut_down(const std::string& error, double loop_seconds);
   void handle_input();
   void handle_event(const InputEvent& e);
   void resize_frames();
@@ -577,10 +583,43 @@ void Demo::print_statistics(double seconds) const {
 }
 
 int Demo::run() {
+  if (!prepare()) return 1;
+  if (tty_) {
+    if (!open_input()) return 1;
+    Terminal::Options to;
+    to.in_fd = in_fd_;
+    to.mouse = true;
+    to.graceful_quit = true;
+    term_ = std::make_unique<Terminal>(to);
+  } else {
+    std::signal(SIGPIPE, SIG_IGN);  // a vanished reader is EPIPE from write()
+  }
+  std::string error;
+  const auto start = Clock::now();
+  double loop_seconds = 0.0;
+  try {
+    frame_loop();
+    // (The time taken once the last frame is presented: its present time is in the statistics.)
+    const bool presented = finish_present();
+    loop_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    const bool delivered = presented && !quit_signalled() && frames_ == o_.frames;
+    if (!o_.dump_last_frame.empty()) {
+      // Only the slot of a frame that was encoded holds what the terminal shows.
+      if (last_presented_) write_png(o_.dump_last_frame, last_presented_->fb.view());
+      else if (output_error_.empty() && frames_ > 0) error = "the last frame was not shown; " + o_.dump_last_frame + " not written";
+    }
+    if (o_.hold && delivered) hold_last_frame();
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  return shut_down(error, loop_seconds);
+}
+
+bool Demo::prepare() {
   tty_ = Terminal::is_terminal(kOutFd);
   if (!tty_ && o_.frames == 0) {
     std::fprintf(stderr, "tilerast: error: standard output is not a terminal (use --frames N to run anyway, or tilerast render for PNG output)\n");
-    return 1;
+    return false;
   }
   ConsolePresenter::Options po;
   const TerminalEnv env = detect_terminal_env();
@@ -588,37 +627,13 @@ int Demo::run() {
     if (env.no_color || env.dumb) {
       std::fprintf(stderr, "tilerast: error: %s, and the demo cannot show an image without colour (pass --color truecolor or --color 256 to override)\n",
                    env.no_color ? "NO_COLOR is set" : "TERM is unset or dumb");
-      return 1;
+      return false;
     }
     po.color = auto_color_mode(env);
   } else {
     po.color = o_.color == "256" ? ColorMode::Palette256 : ColorMode::TrueColor;
   }
-  if (!o_.dump_last_frame.empty()) {
-    // Found out now rather than after the whole run: standard output carries the frames, and a
-    // directory that is not there fails only when the frame is written.
-    if (writes_to_stdout(o_.dump_last_frame)) {
-      std::fprintf(stderr, "tilerast: error: --dump-last-frame %s: standard output carries the frames; give a file\n",
-                   o_.dump_last_frame.c_str());
-      return 1;
-    }
-    const std::filesystem::path dir = std::filesystem::path(o_.dump_last_frame).parent_path();
-    std::error_code ec;
-    if (!dir.empty() && !std::filesystem::is_directory(dir, ec)) {
-      std::fprintf(stderr, "tilerast: error: --dump-last-frame %s: no directory %s\n", o_.dump_last_frame.c_str(),
-                   dir.string().c_str());
-      return 1;
-    }
-    // A directory, or a file that can be neither written nor replaced (/proc/version).
-    const char* why = nullptr;
-    if (std::filesystem::is_directory(o_.dump_last_frame, ec)) why = "is a directory";
-    else if (::access(o_.dump_last_frame.c_str(), F_OK) == 0 && ::access(o_.dump_last_frame.c_str(), W_OK) != 0) why = "cannot be written";
-    else if (::access(dir.empty() ? "." : dir.c_str(), W_OK) != 0 && ::access(o_.dump_last_frame.c_str(), F_OK) != 0) why = "cannot be created there";
-    if (why) {
-      std::fprintf(stderr, "tilerast: error: --dump-last-frame %s %s\n", o_.dump_last_frame.c_str(), why);
-      return 1;
-    }
-  }
+  if (!o_.dump_last_frame.empty() && !dump_path_usable()) return false;
   glyph_ = o_.glyph == "space" ? Glyph::Space : Glyph::HalfBlock;
   po.glyph = glyph_;
   hud_ = o_.hud == "on";
@@ -652,95 +667,103 @@ int Demo::run() {
   }
   po.status_requests = tty_;  // a pipe does not answer
   presenter_ = std::make_unique<ConsolePresenter>(po);
+  return true;
+}
 
-  if (tty_) {
-    if (!open_input()) return 1;
-    Terminal::Options to;
-    to.in_fd = in_fd_;
-    to.mouse = true;
-    to.graceful_quit = true;
-    term_ = std::make_unique<Terminal>(to);
-  } else {
-    std::signal(SIGPIPE, SIG_IGN);  // a vanished reader is EPIPE from write()
+// Found out before the run rather than after it: standard output carries the frames, and a
+// directory that is not there fails only when the frame is written.
+bool Demo::dump_path_usable() const {
+  const std::string& path = o_.dump_last_frame;
+  if (writes_to_stdout(path)) {
+    std::fprintf(stderr, "tilerast: error: --dump-last-frame %s: standard output carries the frames; give a file\n", path.c_str());
+    return false;
   }
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  std::error_code ec;
+  if (!dir.empty() && !std::filesystem::is_directory(dir, ec)) {
+    std::fprintf(stderr, "tilerast: error: --dump-last-frame %s: no directory %s\n", path.c_str(), dir.string().c_str());
+    return false;
+  }
+  // A directory, or a file that can be neither written nor replaced (/proc/version).
+  const char* why = nullptr;
+  if (std::filesystem::is_directory(path, ec)) why = "is a directory";
+  else if (::access(path.c_str(), F_OK) == 0 && ::access(path.c_str(), W_OK) != 0) why = "cannot be written";
+  else if (::access(dir.empty() ? "." : dir.c_str(), W_OK) != 0 && ::access(path.c_str(), F_OK) != 0) why = "cannot be created there";
+  if (why) {
+    std::fprintf(stderr, "tilerast: error: --dump-last-frame %s %s\n", path.c_str(), why);
+    return false;
+  }
+  return true;
+}
 
-  int status = 0;
-  std::string error;
-  const auto start = Clock::now();
-  double loop_seconds = 0.0;
-  try {
-    resize_frames();
-    const auto period = o_.fps > 0 ? std::chrono::nanoseconds(1'000'000'000LL / o_.fps) : std::chrono::nanoseconds(0);
-    auto deadline = Clock::now();
-    fps_window_start_ = Clock::now();
-    int cur = 0;
-    while (!quit_ && !quit_signalled() && (o_.frames == 0 || frames_ < o_.frames)) {
-      handle_input();
-      if (quit_ || quit_signalled()) break;
-      if (resize_ || invalidate_) {
-        if (!finish_present()) break;
-        if (resize_) resize_frames();
-        if (invalidate_) presenter_->invalidate();
-        resize_ = invalidate_ = false;
-        changed_ = true;  // (a new size, or a screen to paint again, is drawn paused too)
-      }
-      // While the terminal has not yet read the frames on their way, render nothing: waiting for
-      // its answers (which wake the poll) keeps what is queued, and so the delay before a key shows,
-      // to a frame or two. The last frame of --frames N goes regardless.
-      const bool last_one = o_.frames > 0 && frames_ + 1 == o_.frames;
-      if (!last_one && !flow_.may_send(Clock::now(), period)) {
-        const auto w0 = Clock::now();
-        pollfd pfd{in_fd_, POLLIN, 0};
-        ::poll(&pfd, 1, 5);
-        waited_ms_ += std::chrono::duration<double, std::milli>(Clock::now() - w0).count();
-        continue;
-      }
-      // Paused, with no key since the last frame, the picture is the same: nothing is rendered or
-      // sent until a key (the HUD's timings had been sent again 60 times a second, each with a
-      // status request). --frames N does not count the frames not rendered.
-      if (paused_ && !changed_ && !last_one) {
-        wait_until(Clock::now() + std::chrono::milliseconds(250));
-        continue;
-      }
-      changed_ = false;
-      // The slot was presented two frames ago; that frame was finished before the last start.
-      render_frame(slots_[cur]);
-      test_failure_hook(frames_);
+// Frames until q, a signal, --frames N or an output error; each rendered while the one before is
+// presented.
+void Demo::frame_loop() {
+  resize_frames();
+  const auto period = o_.fps > 0 ? std::chrono::nanoseconds(1'000'000'000LL / o_.fps) : std::chrono::nanoseconds(0);
+  auto deadline = Clock::now();
+  fps_window_start_ = Clock::now();
+  int cur = 0;
+  while (!quit_ && !quit_signalled() && (o_.frames == 0 || frames_ < o_.frames)) {
+    handle_input();
+    if (quit_ || quit_signalled()) break;
+    if (resize_ || invalidate_) {
       if (!finish_present()) break;
-      draw_hud();
-      start_present(slots_[cur], last_one);
-      ++frames_;
-      ++fps_window_frames_;
-      if (!paused_) spin_deg_ = (spin_deg_ + 1) % 360;
-      cur ^= 1;
+      if (resize_) resize_frames();
+      if (invalidate_) presenter_->invalidate();
+      resize_ = invalidate_ = false;
+      changed_ = true;  // (a new size, or a screen to paint again, is drawn paused too)
+    }
+    // While the terminal has not yet read the frames on their way, render nothing: waiting for
+    // its answers (which wake the poll) keeps what is queued, and so the delay before a key shows,
+    // to a frame or two. The last frame of --frames N goes regardless.
+    const bool last_one = o_.frames > 0 && frames_ + 1 == o_.frames;
+    if (!last_one && !flow_.may_send(Clock::now(), period)) {
+      const auto w0 = Clock::now();
+      pollfd pfd{in_fd_, POLLIN, 0};
+      ::poll(&pfd, 1, 5);
+      waited_ms_ += std::chrono::duration<double, std::milli>(Clock::now() - w0).count();
+      continue;
+    }
+    // Paused, with no key since the last frame, the picture is the same: nothing is rendered or
+    // sent until a key (the HUD's timings had been sent again 60 times a second, each with a
+    // status request). --frames N does not count the frames not rendered.
+    if (paused_ && !changed_ && !last_one) {
+      wait_until(Clock::now() + std::chrono::milliseconds(250));
+      continue;
+    }
+    changed_ = false;
+    // The slot was presented two frames ago; that frame was finished before the last start.
+    render_frame(slots_[cur]);
+    test_failure_hook(frames_);
+    if (!finish_present()) break;
+    draw_hud();
+    start_present(slots_[cur], last_one);
+    ++frames_;
+    ++fps_window_frames_;
+    if (!paused_) spin_deg_ = (spin_deg_ + 1) % 360;
+    cur ^= 1;
 
-      const auto now = Clock::now();
-      const double window_s = std::chrono::duration<double>(now - fps_window_start_).count();
-      if (window_s >= 0.5) {
-        hud_fps_ = double(fps_window_frames_) / window_s;
-        fps_window_start_ = now;
-        fps_window_frames_ = 0;
-      }
-      if (period.count() > 0) {
-        deadline += period;
-        // After a stall, start over from now instead of rushing to catch up.
-        if (deadline < now - period) deadline = now;
-        wait_until(deadline);
-      }
+    const auto now = Clock::now();
+    const double window_s = std::chrono::duration<double>(now - fps_window_start_).count();
+    if (window_s >= 0.5) {
+      hud_fps_ = double(fps_window_frames_) / window_s;
+      fps_window_start_ = now;
+      fps_window_frames_ = 0;
     }
-    // (The time taken once the last frame is presented: its present time is in the statistics.)
-    const bool presented = finish_present();
-    loop_seconds = std::chrono::duration<double>(Clock::now() - start).count();
-    const bool delivered = presented && !quit_signalled() && frames_ == o_.frames;
-    if (!o_.dump_last_frame.empty()) {
-      // Only the slot of a frame that was encoded holds what the terminal shows.
-      if (last_presented_) write_png(o_.dump_last_frame, last_presented_->fb.view());
-      else if (output_error_.empty() && frames_ > 0) error = "the last frame was not shown; " + o_.dump_last_frame + " not written";
+    if (period.count() > 0) {
+      deadline += period;
+      // After a stall, start over from now instead of rushing to catch up.
+      if (deadline < now - period) deadline = now;
+      wait_until(deadline);
     }
-    if (o_.hold && delivered) hold_last_frame();
-  } catch (const std::exception& e) {
-    error = e.what();
   }
+}
+
+// The frame in flight finished, the answers still on their way read, the terminal given back, and
+// the run's status: 1 after an error, 128 + n after signal n, else 0.
+int Demo::shut_down(const std::string& error, double loop_seconds) {
+  int status = 0;
   stop_presenting();  // (on either path: waits for the frame in flight before the terminal is restored)
   // The tail of a frame still queued (its write would have blocked) ends with a status request:
   // it goes now, 200 ms at most, or its answer is not waited for.
