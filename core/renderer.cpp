@@ -88,6 +88,57 @@ struct Band {
   std::vector<BandList> lists;
 };
 
+uint32_t to_byte(float v) { return static_cast<uint32_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); }
+
+// The varyings an instance's vertices carry: uv where a material is textured, the normal (Phong)
+// or the lighting factor (Gouraud), the world position for Phong's point lights; Flat lights each
+// face from its world positions.
+VaryingLayout varying_layout(bool any_texture, ShadingMode mode, bool point_lights) {
+  VaryingLayout L;
+  auto take = [&](int n) {
+    const int8_t at = L.count;
+    L.count = static_cast<int8_t>(L.count + n);
+    return at;
+  };
+  if (any_texture) L.uv = take(2);
+  if (mode == ShadingMode::Phong) L.normal = take(3);
+  if (mode == ShadingMode::Gouraud) L.light = take(3);
+  if (mode == ShadingMode::Phong && point_lights) L.world = take(3);
+  L.world_positions = mode == ShadingMode::Flat;
+  return L;
+}
+
+// The draw state of one material of `model` (the frame's lighting in `lighting`): its colour,
+// its texture (refused when it holds fewer texels than its size) and where its planes are.
+DrawState material_draw(const DrawState& lighting, const Material& mat, const Model& model, const VaryingLayout& L,
+                        ShadingMode mode, bool perspective, bool bilinear) {
+  DrawState ds = lighting;
+  ds.mode = mode;
+  ds.perspective = perspective;
+  ds.bilinear = bilinear;
+  ds.textured = mat.texture != nullptr && mat.texture->width > 0 && mat.texture->height > 0;
+  if (ds.textured && mat.texture->texels.size() < std::size_t(mat.texture->width) * std::size_t(mat.texture->height)) {
+    throw std::invalid_argument("a texture of model '" + model.source + "' is " + std::to_string(mat.texture->width) +
+                                " x " + std::to_string(mat.texture->height) + " but holds " +
+                                std::to_string(mat.texture->texels.size()) + " texels");
+  }
+  if (ds.textured) {
+    ds.texels = mat.texture->texels.data();
+    ds.tex_w = mat.texture->width;
+    ds.tex_h = mat.texture->height;
+    ds.tex_wf = static_cast<float>(ds.tex_w);
+    ds.tex_hf = static_cast<float>(ds.tex_h);
+  }
+  for (int c = 0; c < 3; ++c) ds.base[c] = mat.diffuse[c];
+  ds.base_packed = pack_rgba(to_byte(mat.diffuse.x), to_byte(mat.diffuse.y), to_byte(mat.diffuse.z));
+  ds.uv_plane = L.uv;
+  ds.normal_plane = L.normal;
+  ds.light_plane = mode == ShadingMode::Flat ? L.count : L.light;
+  ds.world_plane = L.world;
+  ds.plane_count = static_cast<int8_t>(L.count + (mode == ShadingMode::Flat ? 1 : 0));
+  return ds;
+}
+
 void fill_lighting(const Lights& lights, DrawState& ds) {
   if (lights.directional.size() > static_cast<std::size_t>(kMaxLights) ||
       lights.point.size() > static_cast<std::size_t>(kMaxLights)) {
@@ -114,8 +165,6 @@ void fill_lighting(const Lights& lights, DrawState& ds) {
     }
   }
 }
-
-uint32_t to_byte(float v) { return static_cast<uint32_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); }
 
 // The machine's hardware threads, asked once: glibc answers std::thread::hardware_concurrency() by
 // reading /sys/devices/system/cpu/online (three system calls, 6.3 us each time on this VM), and a
@@ -261,48 +310,13 @@ void Renderer::Impl::prepare(const Scene& scene, const RenderSettings& settings,
     };
     bool any_texture = false;
     for (std::size_t m = 0; m < material_count; ++m) any_texture |= material(m).texture != nullptr;
-    VaryingLayout L;
-    auto take = [&](int n) {
-      const int8_t at = L.count;
-      L.count = static_cast<int8_t>(L.count + n);
-      return at;
-    };
-    if (any_texture) L.uv = take(2);
-    if (mode == ShadingMode::Phong) L.normal = take(3);
-    if (mode == ShadingMode::Gouraud) L.light = take(3);
-    if (mode == ShadingMode::Phong && point_lights) L.world = take(3);
-    L.world_positions = mode == ShadingMode::Flat;
+    const VaryingLayout L = varying_layout(any_texture, mode, point_lights);
 
     if (draws.size() + material_count > 65535) throw std::invalid_argument("too many draws in one frame");
     w.draw_of_material.resize(material_count);
     for (std::size_t m = 0; m < material_count; ++m) {
-      const Material& mat = material(m);
-      DrawState ds = lighting;
-      ds.mode = mode;
-      ds.perspective = perspective;
-      ds.bilinear = settings.bilinear;
-      ds.textured = mat.texture != nullptr && mat.texture->width > 0 && mat.texture->height > 0;
-      if (ds.textured && mat.texture->texels.size() < std::size_t(mat.texture->width) * std::size_t(mat.texture->height)) {
-        throw std::invalid_argument("a texture of model '" + model.source + "' is " + std::to_string(mat.texture->width) +
-                                    " x " + std::to_string(mat.texture->height) + " but holds " +
-                                    std::to_string(mat.texture->texels.size()) + " texels");
-      }
-      if (ds.textured) {
-        ds.texels = mat.texture->texels.data();
-        ds.tex_w = mat.texture->width;
-        ds.tex_h = mat.texture->height;
-        ds.tex_wf = static_cast<float>(ds.tex_w);
-        ds.tex_hf = static_cast<float>(ds.tex_h);
-      }
-      for (int c = 0; c < 3; ++c) ds.base[c] = mat.diffuse[c];
-      ds.base_packed = pack_rgba(to_byte(mat.diffuse.x), to_byte(mat.diffuse.y), to_byte(mat.diffuse.z));
-      ds.uv_plane = L.uv;
-      ds.normal_plane = L.normal;
-      ds.light_plane = mode == ShadingMode::Flat ? L.count : L.light;
-      ds.world_plane = L.world;
-      ds.plane_count = static_cast<int8_t>(L.count + (mode == ShadingMode::Flat ? 1 : 0));
       w.draw_of_material[m] = static_cast<uint16_t>(draws.size());
-      draws.push_back(ds);
+      draws.push_back(material_draw(lighting, material(m), model, L, mode, perspective, settings.bilinear));
     }
 
     const glm::mat4 model_matrix = inst.transform.matrix();
