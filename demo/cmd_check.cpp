@@ -24,7 +24,9 @@ namespace {
 struct CheckOptions {
   std::vector<std::string> scenes, models, backends, shadings, projections = {"perspective"};
   std::vector<std::string> frame_lists = {"0,17,123"}, thread_lists = {"1,2,3,8"}, tile_lists = {"16,32,64,128"};
+  std::vector<std::string> distance_lists = {"2.5"};
   std::vector<int> frames, threads, tiles;
+  std::vector<float> distances;
   std::string size;
   CommonOptions common;  // primitives, cull, bilinear and -v (its backend, threads and tile size are not used)
 };
@@ -41,6 +43,7 @@ struct Case {
   int frame;
   ShadingMode shading;
   Projection projection;
+  float distance;
 };
 
 std::vector<ShadingMode> shadings_of(const std::vector<std::string>& names, ShadingMode scene_default) {
@@ -92,6 +95,7 @@ int run_check(CheckOptions o) {
   o.frames = list_numbers(o.frame_lists);
   o.threads = list_numbers(o.thread_lists);
   o.tiles = list_numbers(o.tile_lists);
+  for (const std::string& d : list_items(o.distance_lists)) o.distances.push_back(std::stof(d));
   const auto start = std::chrono::steady_clock::now();
   const std::vector<Backend> backends = backends_of(o.backends);
   std::vector<const SceneSpec*> specs;
@@ -129,11 +133,13 @@ int run_check(CheckOptions o) {
   for (const SceneSpec* spec : specs)
     for (ShadingMode m : shadings_of(o.shadings, spec->shading))
       for (Projection p : projections_of(o.projections))
-        for (int k : o.frames) cases.push_back({spec, {}, k, m, p});
+        for (float dist : spec->mesh == "procedural:quads64" ? std::vector<float>{kCanonicalDistance} : o.distances)
+          for (int k : o.frames) cases.push_back({spec, {}, k, m, p, dist});
   for (const std::string& model : o.models)
     for (ShadingMode m : shadings_of(o.shadings, ShadingMode::Phong))
       for (Projection p : projections_of(o.projections))
-        for (int k : o.frames) cases.push_back({nullptr, model, k, m, p});
+        for (float dist : o.distances)
+          for (int k : o.frames) cases.push_back({nullptr, model, k, m, p, dist});
 
   // For the tests of this command: TILERAST_TEST_CHECK_CORRUPT=1 changes one pixel of the first
   // configuration's frame, so that the reporting of a difference can be seen end to end.
@@ -149,16 +155,19 @@ int run_check(CheckOptions o) {
       SceneSpec sized = *c.spec;
       sized.width = w;
       sized.height = h;
-      scene = builder.build(sized, c.frame, c.projection);
+      scene = builder.build(sized, c.frame, c.projection, c.distance);
     } else {
-      scene = builder.build_model(c.model, c.frame, w, h, c.projection);
+      scene = builder.build_model(c.model, c.frame, w, h, c.projection, c.distance);
     }
     RenderSettings settings = o.common.settings(c.shading);
     Framebuffer ref(w, h), got(w, h);
     reference.render(scene, settings, ref);
     char what[512];
-    std::snprintf(what, sizeof what, "%s %dx%d frame %d %s %s", c.spec ? c.spec->name.c_str() : c.model.c_str(), w, h,
-                  c.frame, shading_name(c.shading), c.projection == Projection::Orthographic ? "ortho" : "perspective");
+    char distance[32] = "";
+    if (c.distance != kCanonicalDistance) std::snprintf(distance, sizeof distance, " distance %g", c.distance);
+    std::snprintf(what, sizeof what, "%s %dx%d frame %d %s %s%s", c.spec ? c.spec->name.c_str() : c.model.c_str(), w, h,
+                  c.frame, shading_name(c.shading), c.projection == Projection::Orthographic ? "ortho" : "perspective",
+                  distance);
     std::vector<std::string> failures;
     for (std::size_t i = 0; i < configs.size(); ++i) {
       const Config& cfg = configs[i];
@@ -227,6 +236,10 @@ Command add_check_command(CLI::App& app) {
       ->transform(list_of_items(CLI::IsMember({"unlit", "flat", "gouraud", "phong", "all"})));
   cmd->add_option("--projection", o->projections, "perspective, ortho or all (default: perspective)")
       ->transform(list_of_items(CLI::IsMember({"perspective", "ortho", "all"})));
+  cmd->add_option("--distance", o->distance_lists,
+                  "Camera distances from the model's centre (default: 2.5, SCENES.md's; below 1 the near plane cuts the "
+                  "model; quads-64's camera does not move)")
+      ->transform(list_of_items(decimal_in(0.01, 1000)));
   o->common.add_settings_to(*cmd);
   cmd->add_flag("-v,--verbose", o->common.verbose, "One line per configuration, with its time");
   return [o] {

@@ -41,10 +41,11 @@ struct DemoOptions {
   int fps = 60, frames = 0;
   std::string hud = "on", dump_last_frame, color = "auto", glyph = "halfblock", size;
   bool hold = false;
+  double distance = kCanonicalDistance;  // where the camera starts (+ and - zoom from there)
   CommonOptions common;
 };
 
-constexpr float kStartDistance = 2.5f, kMinDistance = 0.6f, kMaxDistance = 20.0f;
+constexpr float kMinDistance = 0.6f, kMaxDistance = 20.0f;
 constexpr float kKeyStepDeg = 5.0f, kDragStepDeg = 3.0f, kZoomStep = 1.1f;
 constexpr int kOutFd = 1;
 constexpr uint32_t kHudFg = pack_rgba(240, 240, 240), kHudBg = pack_rgba(0, 0, 0);
@@ -225,7 +226,7 @@ class Demo {
   int model_ = 0;
   RenderSettings settings_;
   Projection projection_ = Projection::Perspective;
-  float yaw_ = 0.0f, pitch_ = 0.0f, distance_ = kStartDistance;
+  float yaw_ = 0.0f, pitch_ = 0.0f, distance_ = kCanonicalDistance;
   int spin_deg_ = 0;
   bool paused_ = false, quit_ = false;
   bool keyed_ = false;  // a key came while waiting for the next frame (wait_until)
@@ -637,6 +638,7 @@ bool Demo::prepare() {
   glyph_ = o_.glyph == "space" ? Glyph::Space : Glyph::HalfBlock;
   po.glyph = glyph_;
   hud_ = o_.hud == "on";
+  distance_ = static_cast<float>(o_.distance);
   if (!o_.size.empty()) {
     parse_size(o_.size, fixed_w_, fixed_h_);
     fixed_size_ = true;
@@ -806,6 +808,8 @@ Command add_demo_command(CLI::App& app) {
       ->check(CLI::IsMember({"halfblock", "space"}));
   cmd->add_option("--size", o->size, "Fixed frame size WxH in pixels instead of following the terminal (shown clipped to it)")
       ->check(kNotEmpty);
+  cmd->add_option("--distance", o->distance, "The camera's distance at the start (default 2.5; + and - zoom from there)")
+      ->transform(decimal_in(kMinDistance, kMaxDistance));
   o->common.add_to(*cmd);
   return [o] { return Demo(*o).run(); };
 }

@@ -25,6 +25,7 @@ namespace {
 struct RenderOptions {
   std::string scene, model, size, out, view = "color";
   int frame = 0, frames = 0;
+  double distance = kCanonicalDistance;
   CommonOptions common;
 };
 
@@ -108,6 +109,9 @@ int run_render(RenderOptions& o) {
     height = spec->height;
   }
   if (!o.size.empty()) parse_size(o.size, width, height);
+  if (spec && spec->mesh == "procedural:quads64" && o.distance != kCanonicalDistance) {
+    std::fprintf(stderr, "tilerast: warning: quads-64's camera is fixed (at the origin); --distance ignored\n");
+  }
   RenderSettings settings = o.common.settings(spec ? spec->shading : ShadingMode::Phong);
   // Lines and points are drawn over the colour alone (no depth, no fragment counts).
   if (o.view != "color" && settings.primitives != PrimitiveMode::Triangles) {
@@ -124,9 +128,9 @@ int run_render(RenderOptions& o) {
       SceneSpec sized = *spec;
       sized.width = width;
       sized.height = height;
-      return builder.build(sized, k, projection);
+      return builder.build(sized, k, projection, static_cast<float>(o.distance));
     }
-    return builder.build_model(o.model, k, width, height, projection);
+    return builder.build_model(o.model, k, width, height, projection, static_cast<float>(o.distance));
   };
   FrameStats stats;
   if (o.frames > 0) {
@@ -217,6 +221,10 @@ Command add_render_command(CLI::App& app) {
       ->transform(whole_number_in(1, 1000000))
       ->excludes(frame);
   cmd->add_option("--size", o->size, "Frame size WxH (default: the scene's)")->check(kNotEmpty);
+  cmd->add_option("--distance", o->distance,
+                  "The camera's distance from the model's centre (default 2.5, SCENES.md's; below 1 the camera is inside the "
+                  "placed model's bounding sphere and the near plane cuts it; quads-64's camera does not move)")
+      ->transform(decimal_in(0.01, 1000));
   cmd->add_option("--view", o->view, "What to write: color, depth or overdraw")->check(CLI::IsMember({"color", "depth", "overdraw"}));
   cmd->add_option("--out", o->out,
                   "PNG file to write (- for standard output; default: SCENE-frameK.png, or model-frameK.png, with -depth "

@@ -55,6 +55,25 @@ CLI::Validator whole_number_in(long long lo, long long hi) {
       "INT in [" + std::to_string(lo) + " - " + std::to_string(hi) + "]", "whole number in " + range);
 }
 
+CLI::Validator decimal_in(double lo, double hi) {
+  char range[64];
+  std::snprintf(range, sizeof range, "%g to %g", lo, hi);
+  const std::string r = range;
+  return CLI::Validator(
+      [lo, hi, r](std::string& s) {
+        double value = 0;
+        const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), value, std::chars_format::fixed);
+        // (from_chars alone takes "nan", "inf" and a sign.)
+        if (s.empty() || s.find_first_not_of("0123456789.") != std::string::npos || end != s.data() + s.size() ||
+            ec != std::errc()) {
+          return "'" + s + "' is not a decimal number (" + r + ")";
+        }
+        if (!(value >= lo && value <= hi)) return s + " is outside " + r;
+        return std::string();
+      },
+      "NUMBER in [" + r + "]", "decimal number in " + r);
+}
+
 namespace {
 // The items of one comma-separated argument, trimmed of spaces, empty ones dropped.
 std::vector<std::string> comma_items(const std::string& s) {

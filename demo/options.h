@@ -34,6 +34,8 @@ extern const CLI::Validator kNotEmpty;
 // range 0 to 256"): "'abc' is not a whole number (0 to 256)", "300 is outside 0 to 256". Decimal only
 // ("010" is 10, "0x10" is refused). A transform: give it with ->transform, not ->check.
 CLI::Validator whole_number_in(long long lo, long long hi);
+// The same for a decimal number ("0.5", "2"; no exponent, "inf" or "nan").
+CLI::Validator decimal_in(double lo, double hi);
 extern const CLI::Validator kTileSide;  // 0, 16, 32, 64 or 128, decimal ("016" is 16); a transform
 
 // A comma-separated list option (check's --scene a,b), as ->transform(list_of_items(item)) on a

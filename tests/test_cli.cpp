@@ -194,6 +194,35 @@ TEST(Cli, DefaultNamesAndTheModelAreNotOverwritten) {
   EXPECT_TRUE(std::string((std::istreambuf_iterator<char>(after)), std::istreambuf_iterator<char>()) == obj);
 }
 
+// --distance moves the camera: nearer than the model's bounding sphere the near plane cuts it, and
+// check compares those clipped frames too (quads-64's camera, at the origin, stays).
+TEST(Cli, DistanceMovesTheCamera) {
+  TempDir dir;
+  const std::string near = dir.file("near.png"), standard = dir.file("standard.png"), same = dir.file("same.png");
+  ASSERT_EQ(run("render --scene spot-console --distance 0.8 -v --out '" + near + "'").code, 0);
+  ASSERT_EQ(run("render --scene spot-console --out '" + standard + "'").code, 0);
+  ASSERT_EQ(run("render --scene spot-console --distance 2.5 --out '" + same + "'").code, 0);
+  auto bytes = [](const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(f), {});
+  };
+  EXPECT_NE(bytes(near), bytes(standard));
+  EXPECT_EQ(bytes(same), bytes(standard));
+  const Result clipped = run("render --scene spot-console --distance 0.8 --frames 1 -v");
+  EXPECT_EQ(clipped.out.find(" 0 clipped"), std::string::npos) << "nothing was clipped: " << clipped.out;
+  const Result check = run("check --scene spot-console,quads-64 --distance 0.5,0.8 --frame 0 --threads 1,2 --tile-size 16");
+  EXPECT_EQ(check.code, 0) << check.out;
+  EXPECT_NE(check.out.find("spot-console 240x134 frame 0 phong perspective distance 0.5: identical in all"), std::string::npos) << check.out;
+  EXPECT_NE(check.out.find("identical: 3 frames"), std::string::npos) << check.out;  // quads-64 once
+  const Result fixed = run("render --scene quads-64 --size 64x64 --distance 1 --out '" + dir.file("q.png") + "'");
+  EXPECT_EQ(fixed.code, 0);
+  EXPECT_NE(fixed.out.find("tilerast: warning: quads-64's camera is fixed"), std::string::npos) << fixed.out;
+  expect_error(run("render --scene spot-console --distance 0"), "--distance: 0 is outside 0.01 to 1000");
+  expect_error(run("render --scene spot-console --distance 1e3"), "--distance: '1e3' is not a decimal number");
+  expect_error(run("check --scene spot-console --distance 1,nan"), "--distance: 'nan' is not a decimal number");
+  expect_error(run("demo --distance 0.1 --frames 1"), "--distance: 0.1 is outside 0.6 to 20");
+}
+
 // --hold is for a run of --frames N (without it only q or a signal ends the run, and the hold with it).
 TEST(Cli, HoldNeedsFrames) {
   const Result r = run("demo --hold --color truecolor");

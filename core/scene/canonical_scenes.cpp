@@ -33,13 +33,13 @@ std::string canonical_scene_list() {
   return out;
 }
 
-Camera canonical_camera(int width, int height, Projection projection) {
-  constexpr float kDistance = 2.5f, kFovY = 60.0f, kNear = 0.1f, kFar = 100.0f;
+Camera canonical_camera(int width, int height, Projection projection, float distance) {
+  constexpr float kFovY = 60.0f, kNear = 0.1f, kFar = 100.0f;
   Camera cam;
-  cam.look_at({0.0f, 0.0f, kDistance}, {0.0f, 0.0f, 0.0f}, {0.0f, 1.0f, 0.0f});
+  cam.look_at({0.0f, 0.0f, distance}, {0.0f, 0.0f, 0.0f}, {0.0f, 1.0f, 0.0f});
   const float aspect = static_cast<float>(width) / static_cast<float>(height);
   // The orthographic view covers what the perspective one shows in the plane through the origin.
-  cam.set_orthographic(2.0f * kDistance * std::tan(glm::radians(kFovY * 0.5f)), aspect, kNear, kFar);
+  cam.set_orthographic(2.0f * distance * std::tan(glm::radians(kFovY * 0.5f)), aspect, kNear, kFar);
   cam.set_perspective(kFovY, aspect, kNear, kFar);
   cam.set_projection(projection);
   return cam;
@@ -82,9 +82,10 @@ const Model& SceneBuilder::model(const std::string& key) {
   return *models_.emplace(key, std::move(m)).first->second;
 }
 
-Scene SceneBuilder::orbit_scene(const Model& m, int frame, int width, int height, Projection projection) {
+Scene SceneBuilder::orbit_scene(const Model& m, int frame, int width, int height, Projection projection,
+                                float distance) {
   Scene scene;
-  scene.camera = canonical_camera(width, height, projection);
+  scene.camera = canonical_camera(width, height, projection, distance);
   scene.lights = canonical_lights();
   ModelInstance inst;
   inst.model = &m;
@@ -93,7 +94,7 @@ Scene SceneBuilder::orbit_scene(const Model& m, int frame, int width, int height
   return scene;
 }
 
-Scene SceneBuilder::build(const SceneSpec& spec, int frame, Projection projection) {
+Scene SceneBuilder::build(const SceneSpec& spec, int frame, Projection projection, float distance) {
   const Model& m = model(spec.mesh);
   if (spec.mesh == "procedural:quads64") {
     // SCENES.md: no placement or rotation; the camera at the origin looking down -Z.
@@ -106,7 +107,7 @@ Scene SceneBuilder::build(const SceneSpec& spec, int frame, Projection projectio
     scene.instances.push_back(inst);
     return scene;
   }
-  return orbit_scene(m, frame, spec.width, spec.height, projection);
+  return orbit_scene(m, frame, spec.width, spec.height, projection, distance);
 }
 
 const Model& SceneBuilder::model_file(const std::string& path) {
@@ -126,8 +127,9 @@ const Model& SceneBuilder::model_file(const std::string& path) {
   return model(it->second);
 }
 
-Scene SceneBuilder::build_model(const std::string& path, int frame, int width, int height, Projection projection) {
-  return orbit_scene(model_file(path), frame, width, height, projection);
+Scene SceneBuilder::build_model(const std::string& path, int frame, int width, int height, Projection projection,
+                                float distance) {
+  return orbit_scene(model_file(path), frame, width, height, projection, distance);
 }
 
 }  // namespace tr

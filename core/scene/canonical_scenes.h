@@ -29,15 +29,21 @@ std::string canonical_scene_list();                  // "bunny-1080p, spot-1080p
 // at build time). Worked out once.
 const std::string& default_asset_dir();
 
+// SCENES.md's camera distance: the eye at (0, 0, 2.5).
+constexpr float kCanonicalDistance = 2.5f;
+
 class SceneBuilder {
  public:
   explicit SceneBuilder(std::string asset_dir = default_asset_dir());
 
   // Frame k of a canonical scene: the model rotated k degrees about +Y, SCENES.md's camera and light.
-  Scene build(const SceneSpec& spec, int frame, Projection projection = Projection::Perspective);
+  // `distance` moves the camera along +Z (nearer than 1 it is inside the placed model's bounding
+  // sphere, and the near plane cuts it); quads-64's camera, at the origin, stays where it is.
+  Scene build(const SceneSpec& spec, int frame, Projection projection = Projection::Perspective,
+              float distance = kCanonicalDistance);
   // Any OBJ (a path as model_file() takes it) with the same placement, camera and light conventions.
   Scene build_model(const std::string& path, int frame, int width, int height,
-                    Projection projection = Projection::Perspective);
+                    Projection projection = Projection::Perspective, float distance = kCanonicalDistance);
 
   // Loads (once) a model by asset-relative name (or absolute path); normalized placement applied.
   const Model& model(const std::string& key);
@@ -48,7 +54,7 @@ class SceneBuilder {
   const std::string& asset_dir() const { return asset_dir_; }
 
  private:
-  Scene orbit_scene(const Model& m, int frame, int width, int height, Projection projection);
+  Scene orbit_scene(const Model& m, int frame, int width, int height, Projection projection, float distance);
 
   std::string asset_dir_;
   std::map<std::string, std::unique_ptr<Model>> models_;
@@ -58,6 +64,7 @@ class SceneBuilder {
 
 // SCENES.md's camera for a width x height frame: at (0, 0, 2.5) looking at the origin, 60 degrees
 // vertical FOV, near 0.1, far 100; the orthographic variant spans the same height at the origin.
-Camera canonical_camera(int width, int height, Projection projection);
+// Another distance moves the eye along +Z (the orthographic span with it).
+Camera canonical_camera(int width, int height, Projection projection, float distance = kCanonicalDistance);
 
 }  // namespace tr
