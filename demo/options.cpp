@@ -59,6 +59,8 @@ CLI::Validator decimal_in(double lo, double hi) {
   char range[64];
   std::snprintf(range, sizeof range, "%g to %g", lo, hi);
   const std::string r = range;
+  char bracket[64];  // (as CLI11 writes an integer range)
+  std::snprintf(bracket, sizeof bracket, "%g - %g", lo, hi);
   return CLI::Validator(
       [lo, hi, r](std::string& s) {
         double value = 0;
@@ -71,7 +73,7 @@ CLI::Validator decimal_in(double lo, double hi) {
         if (!(value >= lo && value <= hi)) return s + " is outside " + r;
         return std::string();
       },
-      "NUMBER in [" + r + "]", "decimal number in " + r);
+      "NUMBER in [" + std::string(bracket) + "]", "decimal number in " + r);
 }
 
 namespace {
