@@ -113,8 +113,8 @@ bool band_cull16(const BandCullInput& in, std::size_t tri, uint32_t* const* list
   // Triangles over more than two tile rows reach bands in any pattern: the scalar pass lists them.
   if (_mm512_mask_cmpgt_epi32_mask(setup, tr1, _mm512_add_epi32(tr0, _mm512_set1_epi32(1))) != 0) return false;
   const __mmask16 two_rows = _mm512_mask_cmpneq_epi32_mask(setup, tr1, tr0);
-  // Their bands: up to 32 tile rows (1080p in tiles of 64 or of 32 pixels) from the table in two
-  // registers, more by gathers.
+  // Their bands: up to 32 tile rows (1080p in tiles of 64 pixels, 17 rows; in tiles of 32 it is 34)
+  // from the table in two registers, more by gathers.
   __m512i band0, band1;
   if (in.rows <= 32) {
     const __m512i low = _mm512_loadu_si512(in.band_of_row), high = _mm512_loadu_si512(in.band_of_row + 16);

@@ -21,10 +21,10 @@ constexpr uint32_t kPrefetchAhead = 16;
 
 // Triangles whose other vertices lie within 64 pixels (2^14 fixed-point units, kNearExtent) of v0
 // in x and below it in y (setup's kTriNear) take the block path, with 32-bit edge functions. Then
-// |a| = |dy| <= 2^14 and |b| = |dx| <= 2^15, and every pixel centre evaluated (the bbox, widened by
-// at most 15 pixels to whole lane groups) is within 2^15 + 2^12 + 2^8 of a vertex in x and 2^14 +
-// 2^8 in y: each product stays below 2^29.3 and every edge value (and every partial sum formed on
-// the way to it) below 2^30.2 in magnitude.
+// |a| = |dy| <= 2^14 and |b| = |dx| <= 2^15, and every pixel centre evaluated (the bbox, its blocks
+// moved back by fewer than a block's kW pixels in x and kH rows in y, walk_blocks_of) is within
+// 2^15 + 2^12 + 2^8 of a vertex in x and 2^14 + 3 * 2^8 in y: each product stays below 2^29.3 and
+// every edge value (and every partial sum formed on the way to it) below 2^30.2 in magnitude.
 static_assert(kNearExtent == 64 * kSubpixelOne);
 
 // Where a pixel costs almost nothing (unlit, untextured), visiting every block of the box (a right
@@ -318,7 +318,7 @@ static inline __attribute__((always_inline)) void walk_blocks_of(const ScreenTri
   // Small triangles: blocks of kBlockW x kBlockH pixels (4 x 4 or 8 x 2 with 16 lanes), so a
   // triangle of a few pixels fills lanes instead of leaving most of a 16-pixel row group empty. Coverage per
   // lane from the exact edge functions (top-left rule folded in) in 32-bit integers: relative to
-  // the centre of pixel (bx0, by0) every term stays below 2^30, see kNearExtent. The same pixel
+  // the centre of pixel (bx0, by0) every term stays below 2^30.2, see kNearExtent. The same pixel
   // set as the scanline walk (tests compare them), without its divisions.
   const SmallEdges e = small_edge_functions(t);
   const vi ldx = S::lane_dx(), ldy = S::lane_dy();
@@ -509,7 +509,8 @@ __attribute__((noinline, aligned(64))) void walk_covered_tile(const ScreenTriang
 //
 // Why doubles give them exactly: a span end is ceil(N / D), N = (xa - 128) * dy + (256 * row + 128
 // - ya) * dx and D = 256 * dy for the edge (xa, ya) -> (xb, yb) (edge_walk.h), with |N| < 2^50 and
-// 0 < D < 2^31 (fixed_point.h), so N and D are exact doubles, and so is N0 + i * 256 * dx for the
+// 0 < D < 2^32 (fixed_point.h: a dy across the guard band of a 1080p frame is 2^23.05, so D can pass
+// 2^31), so N and D are exact doubles, and so is N0 + i * 256 * dx for the
 // rows of a tile. On a row it bounds, the edge's intercept N / D lies between its end points, below
 // 2^15 pixels in magnitude, which is what ceil_quotient needs. (Lanes of rows outside an edge's part
 // of the triangle are computed and never used.)
@@ -533,7 +534,7 @@ static inline EdgeTerms edge_terms(int64_t xa, int64_t ya, int64_t xb, int64_t y
 }
 
 // ceil(n / d) for whole n and d within the bounds above: the rounded quotient is within 2^15 *
-// 2^-53 = 2^-38 of n / d; a quotient that is not a whole number is at least 1 / d > 2^-31 from the
+// 2^-53 = 2^-38 of n / d; a quotient that is not a whole number is at least 1 / d > 2^-32 from the
 // whole numbers either side of it, and a whole one is rounded to itself, so the rounded quotient
 // has the exact ceiling.
 static inline vd ceil_quotient(vd n, vd d) { return vd_ceil(vd_div(n, d)); }
@@ -827,7 +828,9 @@ void shade_waiting(const DrawState& draw, const RasterTarget& rt, const TileRect
       }
       // A triangle's lanes in a row are one run, or a few where later fragments cut it: one pass
       // per run, each independent of the others (a loop over the lanes still to do would wait for
-      // each pass to finish before it knew the next).
+      // each pass to finish before it knew the next). Bit l of runs: lane l is to do and its number
+      // differs from lane l - 1's (lane 0 is compared with 0), so a run starts there. (m_andnot(a,
+      // b) is b and not a, as _mm_andnot's operand order.)
       unsigned runs = m_bits(m_andnot(m_eq_i(word, vi_lane_up(word)), todo));
       if (runs) {
         store_i(lane_words, word);

@@ -124,7 +124,9 @@ unsigned setup_quad(const SetupQuadSource& src, const SetupQuad& q, std::byte* o
   const __m128i m1 = before(as_i(f[1][0]), as_i(f[1][1]), as_i(f[0][0]), as_i(f[0][1]));
   const __m128i sx = as_i(blend(f[0][0], f[1][0], m1)), sy = as_i(blend(f[0][1], f[1][1], m1));
   const __m128i m2 = before(as_i(f[2][0]), as_i(f[2][1]), sx, sy);
-  __m128 r[3][4];  // rotated: vertex 0 is the first
+  // Rotated so that the first is vertex 0, the order kept: first 0 -> (0, 1, 2), 1 -> (1, 2, 0),
+  // 2 -> (2, 0, 1), as setup.cpp's second and third.
+  __m128 r[3][4];
   for (int c = 0; c < 4; ++c) {
     r[0][c] = blend(blend(f[0][c], f[1][c], m1), f[2][c], m2);
     r[1][c] = blend(blend(f[1][c], f[2][c], m1), f[0][c], m2);

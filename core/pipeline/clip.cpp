@@ -59,7 +59,7 @@ int clip_triangle(const ClipVertex& a, const ClipVertex& b, const ClipVertex& c,
                   const GuardBand& g, int varying_count, ClipVertex* out, bool* original_edges,
                   const glm::dvec4* exact) {
   const ClipVertex* const input[3] = {&a, &b, &c};
-  DVertex buf[2][kMaxClipVertices + 1];
+  DVertex buf[2][kMaxClipVertices];
   DVertex* src = buf[0];
   DVertex* dst = buf[1];
   for (int k = 0; k < 3; ++k) src[k] = widened(*input[k], exact ? exact + k : nullptr, k, varying_count);
@@ -72,7 +72,11 @@ int clip_triangle(const ClipVertex& a, const ClipVertex& b, const ClipVertex& c,
       const DVertex& q = src[(i + 1) % n];
       const double dp = plane_distance(p.pos, bit, g), dq = plane_distance(q.pos, bit, g);
       const bool p_in = dp >= 0.0, q_in = dq >= 0.0;
-      if (p_in) dst[m++] = p;
+      // A convex polygon gains at most one vertex a plane: 3 + 6 planes = kMaxClipVertices. One
+      // made a hair concave by rounding (vertices within an ulp of the plane on either side) could
+      // cross a plane four times; its extra vertices, all but on the plane, are dropped rather
+      // than written past the buffers (here and the caller's).
+      if (p_in && m < kMaxClipVertices) dst[m++] = p;
       if (p_in != q_in && m < kMaxClipVertices) {
         // Always from the inside vertex to the outside one: the same numbers for a shared edge.
         const DVertex& in = p_in ? p : q;

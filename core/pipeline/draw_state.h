@@ -48,7 +48,8 @@ struct DrawState {
   // Plane layout (index into ScreenTriangle::planes(), -1 when absent).
   int8_t uv_plane = -1;      // u, v           (textured)
   int8_t normal_plane = -1;  // nx, ny, nz     (Phong)
-  int8_t light_plane = -1;   // kr, kg, kb     (Gouraud: interpolated; Flat: constant, dx = dy = 0)
+  int8_t light_plane = -1;   // kr, kg, kb     (Gouraud: three planes, interpolated; Flat: one "plane"
+                             //                 holding the face's three factors in c, dx and dy)
   int8_t world_plane = -1;   // wx, wy, wz     (Phong with point lights)
   int8_t plane_count = 0;
 };

@@ -235,7 +235,8 @@ void primitive_loop(const PrimitiveStageParams& p, std::size_t tri_begin, std::s
     }
 
     // Clipping. Facing comes from the clip-space vertices (valid with vertices behind the eye);
-    // pieces whose snapped area disagrees with it are slivers and are dropped as degenerate.
+    // pieces whose snapped area disagrees with it are slivers and are dropped as degenerate (when
+    // culling: with CullMode::None they are drawn as they are).
     // (In a banded frame every band clips the triangle and bins its pieces to its own rows; band
     // 0 counts it.)
     if constexpr (Quads) em.flush();

@@ -20,7 +20,7 @@ inline float plane_row(const Plane& p, int y, int oy) { return p.c + p.dy * (sta
 
 struct alignas(16) ScreenTriangle {
   int32_t x[3], y[3];            // snapped 24.8 fixed point; v0 = the minimum (y, x); winding kept
-  int16_t bx0, by0, bx1, by1;    // pixels whose centres may be covered, clamped to the frame, [0, 1)
+  int16_t bx0, by0, bx1, by1;    // [bx0, bx1) x [by0, by1): the pixels whose centres may be covered, clamped to the frame
   uint16_t draw;                 // index of the DrawState this triangle uses
   uint8_t plane_count;           // attribute planes that follow this header
   uint8_t flags;                 // the kTri* size flags below, set by setup
