@@ -27,11 +27,17 @@ struct RenderSettings {
 inline constexpr int kMaxThreads = 256;
 
 struct RendererConfig {
-  Backend backend = Backend::Scalar;
+  // The best this CPU has (the program's --backend auto): every backend draws the same bytes, and
+  // the scalar reference is 3-5 times slower than the SIMD ones. (It had been the default.)
+  Backend backend = best_backend();
   int threads = 0;    // 0 = every core; at most kMaxThreads
   int tile_size = 0;  // 0 = chosen from the frame size and thread count; else 16, 32, 64 or 128
 };
 
+// A Renderer draws one frame at a time: render() is not to be called on one Renderer from two
+// threads at once. Several Renderers may draw at once, the same const Scene too (a frame writes
+// nothing of it). The models (ModelInstance::model) and textures a Scene points at are only
+// borrowed: they must outlive the render() calls that draw them.
 class Renderer {
  public:
   // Throws std::invalid_argument for a configuration the setters below refuse.

@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <set>
 #include <string>
+#include <thread>
 #include <utility>
 
 #include "pipeline/lines.h"
@@ -164,6 +165,31 @@ TEST(FrameReuse, ReusedFramebufferEqualsFreshOne) {
     renderer.render(builder.build(spec, 200), settings, reused);
     EXPECT_TRUE(test::same_buffers(reused, fresh, &where)) << where;
   }
+}
+
+// One const Scene drawn by two Renderers on two threads at once: nothing of the scene is written by
+// a frame (the camera's matrices had been computed by its first const accessor, through `mutable`:
+// the tsan preset runs this test). Both frames are the reference's.
+TEST(FrameReuse, OneSceneDrawnByTwoThreadsAtOnce) {
+  SceneBuilder builder;
+  SceneSpec spec = *find_scene("spot-1080p");
+  spec.width = 320;
+  spec.height = 180;
+  Scene shared = builder.build(spec, 40);
+  shared.camera.look_at({0.3f, 0.2f, 2.4f}, {0.0f, 0.0f, 0.0f}, {0.0f, 1.0f, 0.0f});  // changed, not yet read
+  const Scene& scene = shared;
+  Framebuffer ref(spec.width, spec.height);
+  RenderSettings settings;
+  Framebuffer a(spec.width, spec.height), b(spec.width, spec.height);
+  {
+    std::thread other([&] { Renderer(RendererConfig{best_backend(), 2, 0}).render(scene, settings, b); });
+    Renderer(RendererConfig{Backend::Scalar, 1, 0}).render(scene, settings, a);
+    other.join();
+  }
+  Renderer(RendererConfig{Backend::Scalar, 1, 64}).render(scene, settings, ref);
+  std::string where;
+  EXPECT_TRUE(test::same_buffers(ref, a, &where)) << where;
+  EXPECT_TRUE(test::same_buffers(ref, b, &where)) << where;
 }
 
 // FrameStats::stages: every stage of a frame timed, none negative, together within the frame's

@@ -28,7 +28,7 @@ void Camera::look_at(const glm::vec3& eye, const glm::vec3& target, const glm::v
   eye_ = eye;
   target_ = target;
   up_ = up;
-  dirty_ = true;
+  update();
 }
 
 void Camera::set_perspective(float fov_y_deg, float aspect, float near, float far) {
@@ -37,7 +37,7 @@ void Camera::set_perspective(float fov_y_deg, float aspect, float near, float fa
   aspect_ = aspect;
   near_ = near;
   far_ = far;
-  dirty_ = true;
+  update();
 }
 
 void Camera::set_orthographic(float height, float aspect, float near, float far) {
@@ -46,38 +46,20 @@ void Camera::set_orthographic(float height, float aspect, float near, float far)
   aspect_ = aspect;
   near_ = near;
   far_ = far;
-  dirty_ = true;
+  update();
 }
 
 void Camera::set_projection(Projection p) {
-  if (p != kind_) dirty_ = true;
   kind_ = p;
+  update();
 }
 
 void Camera::set_aspect(float aspect) {
-  if (aspect != aspect_) dirty_ = true;
   aspect_ = aspect;
+  update();
 }
 
-const glm::mat4& Camera::view() const {
-  update();
-  return view_;
-}
-const glm::mat4& Camera::projection() const {
-  update();
-  return proj_;
-}
-const glm::mat4& Camera::view_projection() const {
-  update();
-  return view_proj_;
-}
-const std::array<glm::vec4, 6>& Camera::frustum_planes() const {
-  update();
-  return planes_;
-}
-
-void Camera::update() const {
-  if (!dirty_) return;
+void Camera::update() {
   view_ = glm::lookAtRH(eye_, target_, up_);
   if (kind_ == Projection::Perspective) {
     proj_ = perspective_rh_no(glm::radians(fov_y_deg_), aspect_, near_, far_);
@@ -90,7 +72,6 @@ void Camera::update() const {
   const glm::mat4 m = glm::transpose(view_proj_);
   planes_ = {m[3] + m[0], m[3] - m[0], m[3] + m[1], m[3] - m[1], m[3] + m[2], m[3] - m[2]};
   for (auto& p : planes_) p /= glm::length(glm::vec3(p));
-  dirty_ = false;
 }
 
 }  // namespace tr

@@ -53,7 +53,7 @@ struct Transform {
 };
 
 struct ModelInstance {
-  const Model* model = nullptr;
+  const Model* model = nullptr;  // borrowed: must outlive the frames that draw it (null: nothing drawn)
   Transform transform;
   std::optional<Material> material_override;  // replaces every material of the model
 

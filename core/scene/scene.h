@@ -10,9 +10,12 @@
 
 namespace tr {
 
+// The instances' models are borrowed (ModelInstance::model): they must outlive the frames that draw
+// them. A default Scene has the ambient light alone (0.2): canonical_lights() (lights.h) adds
+// SCENES.md's directional one.
 struct Scene {
   std::vector<ModelInstance> instances;  // drawn in this order
-  Camera camera;
+  Camera camera;                         // its aspect ratio is the caller's (the framebuffer's w / h)
   Lights lights;
   uint32_t clear_color = pack_rgba(25, 25, 25);
 };
