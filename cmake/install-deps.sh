@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages tilerast builds against, only those that are missing.
-# Idempotent and quiet when everything is present. Needs root (or sudo) only when something is missing.
+# Idempotent: one line when everything is present. Needs root (or sudo) only when something is missing.
 set -euo pipefail
 
 packages=(
@@ -22,7 +22,10 @@ missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
 done
-[ ${#missing[@]} -eq 0 ] && exit 0
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages present" >&2
+  exit 0
+fi
 
 echo "install-deps: installing ${missing[*]}" >&2
 sudo_cmd=()

@@ -8,7 +8,10 @@ add_library(tilerast_core STATIC ${TILERAST_CORE_SOURCES} $<TARGET_OBJECTS:tiler
 # other projects with find_package(tilerast) as tilerast::tilerast (tests/package builds one).
 add_library(tilerast::tilerast ALIAS tilerast_core)
 set_target_properties(tilerast_core PROPERTIES OUTPUT_NAME tilerast EXPORT_NAME tilerast)
+# Installed, the headers are included as <tilerast/renderer.h> (the first directory below), or as
+# "renderer.h", the form the headers use among themselves (the second).
 target_include_directories(tilerast_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                                $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/tilerast>)
 target_compile_features(tilerast_core PUBLIC cxx_std_20)
 # tilerast_options (warnings, the floating-point contract) for this project's own targets only.

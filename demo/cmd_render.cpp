@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -179,11 +180,14 @@ int run_render(RenderOptions& o) {
   }
   // Models load on the first build(); their warnings (missing textures...) are printed once.
   for (const std::string& w : builder.warnings()) std::fprintf(stderr, "tilerast: warning: %s\n", w.c_str());
-  if (o.common.verbose) print_stats(stats, messages);
+  if (o.common.verbose) print_stats(stats, messages, o.frames > 1);
 
   if (o.frames > 0 && o.out.empty()) return 0;
   if (o.out.empty()) {
-    o.out = (spec ? spec->name : std::string("model")) + "-frame" + std::to_string(o.frame) +
+    // (Named after the model's file: teapot.obj gives teapot-frame0.png, and a second model's
+    // render no longer replaces the first's, as model-frame0.png had.)
+    const std::string stem = std::filesystem::path(o.model).stem().string();
+    o.out = (spec ? spec->name : stem.empty() ? std::string("model") : stem) + "-frame" + std::to_string(o.frame) +
             (o.view == "color" ? "" : "-" + o.view) + ".png";
   }
   // The PNG would replace the model it was rendered from (the same file, by any name).
@@ -227,7 +231,7 @@ Command add_render_command(CLI::App& app) {
       ->transform(decimal_in(0.01, 1000));
   cmd->add_option("--view", o->view, "What to write: color, depth or overdraw")->check(CLI::IsMember({"color", "depth", "overdraw"}));
   cmd->add_option("--out", o->out,
-                  "PNG file to write (- for standard output; default: SCENE-frameK.png, or model-frameK.png, with -depth "
+                  "PNG file to write (- for standard output; default: SCENE-frameK.png, or MODEL-frameK.png after the OBJ's name, with -depth "
                   "or -overdraw for those views, in the working directory; with --frames, none unless given)")
       ->check(kNotEmpty);
   o->common.add_to(*cmd);

@@ -205,7 +205,7 @@ void parse_size(const std::string& text, int& width, int& height) {
   height = static_cast<int>(*h);
 }
 
-void print_stats(const FrameStats& s, std::FILE* to) {
+void print_stats(const FrameStats& s, std::FILE* to, bool last_of_several) {
   std::fprintf(to,
       "triangles: %llu submitted, %llu culled (instance), %llu back-facing, %llu outside, %llu clipped, "
       "%llu invalid, %llu degenerate, %llu empty, %llu drawn\n"
@@ -215,7 +215,8 @@ void print_stats(const FrameStats& s, std::FILE* to) {
       (unsigned long long)s.dropped_degenerate, (unsigned long long)s.dropped_empty, (unsigned long long)s.drawn,
       (unsigned long long)s.screen_triangles, (unsigned long long)s.bin_entries, (unsigned long long)s.full_tile_entries,
       (unsigned long long)s.pixels_covered, (unsigned long long)s.pixels_shaded, (unsigned long long)s.lines_drawn);
-  const std::string title = "stages (ms, " + std::string(s.banded ? "banded, " : "") + count_of(s.threads, "thread") + "):";
+  const std::string title = "stages (ms, " + std::string(last_of_several ? "last frame, " : "") +
+                            (s.banded ? "banded, " : "") + count_of(s.threads, "thread") + "):";
   print_stages(title.c_str(), s.stages, to);
 }
 

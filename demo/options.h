@@ -54,7 +54,9 @@ std::vector<int> list_numbers(const std::vector<std::string>& lists);
 ShadingMode shading_mode(const std::string& name, ShadingMode otherwise);
 
 // (To `to`: stderr where stdout carries a PNG.)
-void print_stats(const FrameStats& s, std::FILE* to = stdout);
+// last_of_several: the statistics are the last of a run's frames (render --frames N), said in the
+// stages' title.
+void print_stats(const FrameStats& s, std::FILE* to = stdout, bool last_of_several = false);
 void print_stages(const char* title, const StageTimes& t, std::FILE* to = stdout);  // one line: each stage's milliseconds
 
 }  // namespace tr::cli

@@ -183,6 +183,11 @@ TEST(Cli, DefaultNamesAndTheModelAreNotOverwritten) {
   uint32_t w = 0, h = 0;
   EXPECT_TRUE(png_size(dir.file("spot-console-frame3.png"), w, h));
   EXPECT_TRUE(png_size(dir.file("spot-console-frame3-depth.png"), w, h));
+  // A model's PNG is named after its file (all had been model-frameK.png, each replacing the last).
+  ASSERT_EQ(shell(in_dir + " render --model teapot.obj --size 32x32 --frame 2 >/dev/null").code, 0);
+  ASSERT_EQ(shell(in_dir + " render --model cow.obj --size 32x32 --frame 2 --view overdraw >/dev/null").code, 0);
+  EXPECT_TRUE(png_size(dir.file("teapot-frame2.png"), w, h));
+  EXPECT_TRUE(png_size(dir.file("cow-frame2-overdraw.png"), w, h));
   std::ifstream model_in(std::string(TILERAST_ASSET_DIR) + "/teapot.obj", std::ios::binary);
   const std::string obj((std::istreambuf_iterator<char>(model_in)), std::istreambuf_iterator<char>());
   const std::string model = dir.write("self.obj", obj), link = dir.file("link.png");

@@ -3,9 +3,9 @@
 #include <cstdio>
 #include <exception>
 
-#include "present/png_writer.h"
-#include "renderer.h"
-#include "scene/canonical_scenes.h"
+#include <tilerast/present/png_writer.h>
+#include <tilerast/renderer.h>
+#include <tilerast/scene/canonical_scenes.h>
 
 int main(int argc, char** argv) {
   if (argc != 2) {
