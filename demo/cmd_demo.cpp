@@ -198,14 +198,26 @@ class Demo {
   void request_sent(Clock::time_point t) {
     flow_.sent(t);
     Terminal::note_status_request_sent();
+    ++requests_unwritten_;
   }
   void request_withdrawn() {
     flow_.withdraw();
     Terminal::note_status_request_withdrawn();
+    --requests_unwritten_;
+  }
+  // After each write of the presenter: the requests counted (request_sent) whose frames are now
+  // written whole, all but the one ending a tail still queued (there is at most one), can be
+  // answered; a stop waits only for those (Terminal::note_status_request_written).
+  void requests_written() {
+    const int queued = presenter_->has_pending() ? 1 : 0;
+    for (; requests_unwritten_ > queued; --requests_unwritten_) Terminal::note_status_request_written();
   }
   void answer_read() {
     flow_.answered(Clock::now());
     Terminal::note_status_answer_read();
+    // A stop waits for the answers on their way four round trips, 50 ms at least (a second at most).
+    const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(4 * flow_.last_round_trip()).count();
+    Terminal::note_answer_wait(static_cast<int>(std::clamp<long long>(wait, 50, 1000)));
   }
   void print_statistics(double seconds) const;
 
@@ -229,6 +241,7 @@ class Demo {
   float yaw_ = 0.0f, pitch_ = 0.0f, distance_ = kCanonicalDistance;
   int spin_deg_ = 0;
   bool paused_ = false, quit_ = false;
+  int requests_unwritten_ = 0;  // counted status requests not yet known written (requests_written)
   bool keyed_ = false;  // a key came while waiting for the next frame (wait_until)
   bool changed_ = true;  // a key came since the last frame was rendered (paused: nothing else changes it)
   // Changes to the frames or the presenter wait until no frame is being presented.
@@ -485,8 +498,10 @@ void Demo::present(const ImageView& view, bool must_deliver) {
   if (requests && !((r == PresentResult::Sent || r == PresentResult::Pending) && presenter_->last_stats().bytes_emitted > 0)) {
     request_withdrawn();
   }
+  if (requests) requests_written();
   while (must_deliver && r == PresentResult::Pending && !quit_signalled() && !presenter_->flush(kOutFd, 100)) {
   }
+  if (requests) requests_written();
   outcome_ = {r, presenter_->last_errno(), std::chrono::duration<double, std::milli>(Clock::now() - t0).count()};
 }
 
@@ -770,6 +785,7 @@ int Demo::shut_down(const std::string& error, double loop_seconds) {
   // The tail of a frame still queued (its write would have blocked) ends with a status request:
   // it goes now, 200 ms at most, or its answer is not waited for.
   if (term_ && presenter_->has_pending() && !presenter_->flush(kOutFd, 200)) request_withdrawn();
+  if (term_) requests_written();
   wait_for_answers();
   const int signalled = quit_signalled() ? term_->quit_signal() : 0;
   if (term_) term_->restore();
@@ -809,7 +825,7 @@ Command add_demo_command(CLI::App& app) {
   cmd->add_option("--size", o->size, "Fixed frame size WxH in pixels instead of following the terminal (shown clipped to it)")
       ->check(kNotEmpty);
   cmd->add_option("--distance", o->distance, "The camera's distance at the start (default 2.5; + and - zoom from there)")
-      ->transform(decimal_in(kMinDistance, kMaxDistance));
+      ->transform(decimal_in(0.6, 20.0));  // (kMinDistance and kMaxDistance as written: 0.6f is above 0.6)
   o->common.add_to(*cmd);
   return [o] { return Demo(*o).run(); };
 }

@@ -1006,19 +1006,28 @@ TEST(Terminal, SuspendReadsTheAnswersStillOnTheirWay) {
     {
       Terminal term({.in_fd = pty.slave, .out_fd = pty.slave});
       Terminal::note_status_request_sent();
+      Terminal::note_status_request_written();
       Terminal::note_status_answer_read();  // a terminal that answers (waited for a second, not 200 ms)
-      Terminal::note_status_request_sent();
+      for (int i = 0; i < 2; ++i) {
+        Terminal::note_status_request_sent();
+        Terminal::note_status_request_written();
+      }
+      // The request of a frame the stop cuts short is never written: its answer is not waited for
+      // (the stop had waited its whole second for it, eating what was typed for the shell).
       Terminal::note_status_request_sent();
       ::raise(SIGTSTP);
     }
     ::_exit(0);
   }
+  const auto start = std::chrono::steady_clock::now();
   std::this_thread::sleep_for(std::chrono::milliseconds(150));
   ASSERT_EQ(::write(pty.master, "\x1b[0n", 4), 4);
   ASSERT_EQ(::write(pty.master, "\x1b[0n", 4), 4);
   int status = 0;
   ASSERT_EQ(::waitpid(pid, &status, WUNTRACED), pid);
   ASSERT_TRUE(WIFSTOPPED(status));
+  // Stopped once the two written requests had their answers, well before the second's limit.
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::milliseconds(900));
   // The stopped process read both answers while the input was still raw and unechoed: given back
   // (canonical, echoing), the terminal would have echoed them as "^[[0n", as it did to the shell.
   const std::string out = pty.read_master();

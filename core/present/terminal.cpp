@@ -214,7 +214,12 @@ struct SignalState {
   std::atomic<int> repaint{0};
   std::atomic<int> quit{0};
   std::atomic<int> unanswered{0};  // status requests sent and not answered (Terminal::note_*)
+  // Of those, the ones whose frame is not yet written whole: no answer can come for them (a stop
+  // had waited a second for the request of the frame it cut, eating what was typed meanwhile).
+  std::atomic<int> unwritten{0};
   std::atomic<int> answering{0};   // an answer has been read: the terminal answers them
+  std::atomic<int> answer_wait_ms{1000};  // how long a stop waits for answers (note_answer_wait)
+  std::atomic<int> stopping{0};    // on_stop_signal is stopping the process or taking the terminal back
 };
 static_assert(std::atomic<int>::is_always_lock_free, "signal handlers need lock-free flags");
 SignalState g_state;
@@ -316,16 +321,17 @@ void count_answer() {
   }
 }
 
-// Reads input, and drops it, until the status requests still unanswered have their answers (a
-// second at most; 200 ms for a terminal that has not answered any yet, which may never): answers
-// that came after the terminal is given back would be typed into the shell. The input is raw and
-// unechoed until then. poll, read and clock_gettime are async-signal-safe.
+// Reads input, and drops it, until the status requests written and still unanswered have their
+// answers (for answer_wait_ms at most, a second unless told otherwise; 200 ms for a terminal that
+// has not answered any yet, which may never): answers that came after the terminal is given back
+// would be typed into the shell. The input is raw and unechoed until then. poll, read and
+// clock_gettime are async-signal-safe.
 void drain_answers() {
   static constexpr char kAnswer[] = "\x1b[0n";
-  const int64_t give_up = monotonic_ns() + (g_state.answering ? 1000 : 200) * 1000000LL;
+  const int64_t give_up = monotonic_ns() + (g_state.answering ? g_state.answer_wait_ms.load() : 200) * 1000000LL;
   int matched = 0;  // bytes of kAnswer read so far
   char buf[256];
-  while (g_state.unanswered.load() > 0) {
+  while (g_state.unanswered.load() > g_state.unwritten.load()) {
     const int64_t left_ms = (give_up - monotonic_ns()) / 1000000;
     if (left_ms <= 0) break;
     pollfd pfd{g_state.in_fd, POLLIN, 0};
@@ -349,19 +355,39 @@ void drain_answers() {
 
 void on_stop_signal(int) {
   const int saved_errno = errno;
-  const int previous = take_gate(current_tid());  // held until the process runs again
-  if (g_state.active) {
+  const int previous = take_gate(current_tid());  // held until the terminal is taken again
+  g_state.stopping = 1;
+  const bool active = g_state.active;
+  if (active) {
     drain_answers();
     restore_now();
   }
   ::raise(SIGSTOP);  // SIGSTOP cannot be ignored, even in an orphaned process group
+  // Continued. The terminal is taken again before the gate opens: the rest of a frame the stop cut
+  // short goes out when its writer has the gate back, and must land on the alternate screen (the
+  // repaint redraws it), not on the shell's. (Left to on_continue, which may run on another thread
+  // after the gate opened, it had come after such a rest, and fg showed frame debris.)
+  g_state.unanswered = 0;  // what was not answered before the stop is not waited for again
+  g_state.unwritten = 0;
+  if (active && g_state.active) {
+    enter_now();
+    g_state.repaint = 1;
+  }
+  g_state.stopping = 0;
   put_gate(previous);
   errno = saved_errno;
 }
 
+// A continue after a stop that was not the handler's own (SIGSTOP from outside, which left the
+// terminal as it was, or a continue while running): the screen may have been disturbed.
 void on_continue(int) {
   const int saved_errno = errno;
-  g_state.unanswered = 0;  // what was not answered before the stop is not waited for again
+  if (g_state.stopping) {  // the stop handler takes the terminal back itself
+    errno = saved_errno;
+    return;
+  }
+  g_state.unanswered = 0;
+  g_state.unwritten = 0;
   if (g_state.active) {
     const int previous = take_gate(current_tid());
     enter_now();
@@ -429,8 +455,20 @@ void copy_into(char* dst, std::size_t cap, std::size_t& len, const std::string& 
 
 bool Terminal::is_terminal(int fd) { return ::isatty(fd) == 1; }
 
-void Terminal::note_status_request_sent() { g_state.unanswered.fetch_add(1); }
-void Terminal::note_status_request_withdrawn() { count_answer(); }
+void Terminal::note_status_request_sent() {
+  g_state.unwritten.fetch_add(1);
+  g_state.unanswered.fetch_add(1);
+}
+void Terminal::note_status_request_written() {
+  int n = g_state.unwritten.load();
+  while (n > 0 && !g_state.unwritten.compare_exchange_weak(n, n - 1)) {
+  }
+}
+void Terminal::note_status_request_withdrawn() {
+  note_status_request_written();
+  count_answer();
+}
+void Terminal::note_answer_wait(int ms) { g_state.answer_wait_ms = std::clamp(ms, 1, 1000); }
 void Terminal::note_status_answer_read() {
   g_state.answering = 1;
   count_answer();

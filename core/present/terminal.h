@@ -126,9 +126,14 @@ class Terminal {
   // by whoever sends them and reads the answers: Ctrl-Z first reads the answers still on their way
   // (a second at most) before it gives the terminal back, or they would be typed into the shell.
   // Lock-free, from any thread; SIGCONT forgets what was not answered before the stop.
-  static void note_status_request_sent();
+  static void note_status_request_sent();       // before its frame is written
+  static void note_status_request_written();    // its frame is written whole: an answer can come
   static void note_status_request_withdrawn();  // counted, and then not written after all
   static void note_status_answer_read();
+  // How long a stop waits for the answers (at most a second, the default): their reader knows the
+  // round trip. An answer read, or cut by the read, just before the stop is never counted, and the
+  // stop had waited its whole second for it at --fps 0 in tmux, every other time.
+  static void note_answer_wait(int ms);
 
   // Flags set by signals; each call consumes the flag.
   bool resized();        // SIGWINCH: query size() and resize the frame
