@@ -807,8 +807,9 @@ int Demo::shut_down(const std::string& error, double loop_seconds) {
 Command add_demo_command(CLI::App& app) {
   auto o = std::make_shared<DemoOptions>();
   CLI::App* cmd = app.add_subcommand("demo", "Show models turning in the terminal (keys: arrows/WASD orbit, +/- zoom, "
-                                             "n/p model, m shading, o projection, b backend, t threads, h HUD, "
-                                             "space pause, q quit)");
+                                             "n/p model, m shading and wireframe, o projection, b backend, t threads, "
+                                             "h HUD, space pause, Ctrl-L redraw, q or Esc quit; mouse: drag orbits, "
+                                             "wheel zooms)");
   cmd->add_option("models", o->models, "OBJ files to show (default: the five models of the assets directory: spot, cow, bunny, suzanne, teapot)");
   cmd->add_option("--fps", o->fps, "Frame rate cap (0 = as fast as the terminal takes frames)")->transform(whole_number_in(0, 1000));
   CLI::Option* frames =
