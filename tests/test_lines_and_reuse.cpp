@@ -212,7 +212,14 @@ TEST(StageTimes, EachStageIsTimedWithinTheFrame) {
     renderer.render(scene, settings, fb, &st);
     const double frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     const StageTimes& t = st.stages;
-    for (double ms : {t.prepare, t.vertex, t.primitive, t.raster, t.lines}) EXPECT_GE(ms, 0.0);
+    for (double ms : {t.prepare, t.band_start, t.vertex, t.primitive, t.raster, t.lines}) EXPECT_GE(ms, 0.0);
+    // How the frame ran: spot-console on two threads is banded (a band's wait before it began is
+    // apart from its stages), on one the stages follow one another with no band.
+    EXPECT_EQ(st.threads, c.threads);
+    EXPECT_EQ(st.banded, c.threads == 2 && c.primitives == PrimitiveMode::Triangles);
+    if (!st.banded) {
+      EXPECT_EQ(t.band_start, 0.0);
+    }
     EXPECT_GT(t.vertex, 0.0);
     EXPECT_GT(t.primitive, 0.0);
     if (c.primitives == PrimitiveMode::Wireframe) {
@@ -221,7 +228,7 @@ TEST(StageTimes, EachStageIsTimedWithinTheFrame) {
       EXPECT_GT(t.raster, 0.0);
       EXPECT_EQ(t.lines, 0.0);
     }
-    EXPECT_LE(t.prepare + t.vertex + t.primitive + t.raster + t.lines, frame_ms);
+    EXPECT_LE(t.prepare + t.band_start + t.vertex + t.primitive + t.raster + t.lines, frame_ms);
   }
 }
 
