@@ -16,6 +16,7 @@ Command add_info_command(CLI::App& app) {
   return [o] {
     const RendererConfig cfg = o->renderer_config();
     Renderer r(cfg);
+    std::printf("version:   tilerast %s\n", TILERAST_VERSION);
     std::printf("cpu isa:   %s\n", cpu_isa_summary().c_str());
     std::string backends;
     for (Backend b : supported_backends()) backends += std::string(backends.empty() ? "" : " ") + backend_name(b);

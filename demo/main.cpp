@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"tilerast: a tiled SIMD CPU rasterizer for OBJ models, to PNG or the terminal"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", "tilerast " TILERAST_VERSION);
   std::vector<std::pair<CLI::App*, tr::cli::Command>> commands;
   auto add = [&](tr::cli::Command (*f)(CLI::App&)) {
     const std::size_t before = app.get_subcommands({}).size();
@@ -39,6 +40,9 @@ int main(int argc, char** argv) {
     const int status = app.exit(e);
     return stdout_failed() ? 1 : status;
   } catch (const CLI::CallForAllHelp& e) {
+    const int status = app.exit(e);
+    return stdout_failed() ? 1 : status;
+  } catch (const CLI::CallForVersion& e) {
     const int status = app.exit(e);
     return stdout_failed() ? 1 : status;
   } catch (const CLI::ParseError& e) {

@@ -85,6 +85,14 @@ bool png_size(const std::string& path, uint32_t& w, uint32_t& h) {
   return true;
 }
 
+TEST(Cli, VersionIsPrinted) {
+  const Result r = run("--version");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(r.out.rfind("tilerast ", 0), 0u) << r.out;
+  EXPECT_EQ(r.out.find('\n'), r.out.size() - 1) << r.out;
+  EXPECT_NE(run("info").out.find("version:   " + r.out), std::string::npos);
+}
+
 TEST(Cli, RenderNeedsExactlyOneOfSceneOrModel) {
   expect_error(run("render"), "--scene or --model");
   expect_error(run("render --scene spot-console --model x.obj"), "--scene or --model");
