@@ -844,6 +844,39 @@ TEST(Terminal, EntersRawModeReadsKeysAndRestores) {
   EXPECT_NE(out.find("\x1b[?25h"), std::string::npos);
 }
 
+// Ctrl-C and Ctrl-Z raise their signals without throwing away what was written and not yet read
+// by the terminal (NOFLSH): the tty had dropped the frames on their way, and the status requests
+// ending them, whose answers the stop and the end of the demo then waited for in vain (a second,
+// at --fps 0 in tmux, in 6 of 8 Ctrl-C).
+TEST(Terminal, SignalKeysKeepTheOutputOnItsWay) {
+  Pty pty;
+  ASSERT_GE(pty.slave, 0);
+  Terminal term({.in_fd = pty.slave, .out_fd = pty.slave, .graceful_quit = true});
+  EXPECT_EQ(pty.read_master(), term.enter_string());
+  // More than the terminal side's line discipline holds (4 KB): the rest waits in the pty's
+  // buffers, which the flush emptied, as when a terminal is slow to read a frame.
+  // (Written without blocking: as much as the pty takes, the request last.)
+  const int flags = ::fcntl(pty.slave, F_GETFL);
+  ASSERT_EQ(::fcntl(pty.slave, F_SETFL, flags | O_NONBLOCK), 0);
+  std::string frame;
+  for (int k = 0; k < 16; ++k) {  // 8 KB: twice what the line discipline holds, far below the pty's buffers
+    const std::string part(512, static_cast<char>('a' + k));
+    const ssize_t w = ::write(pty.slave, part.data(), part.size());
+    if (w > 0) frame.append(part, 0, static_cast<std::size_t>(w));
+    if (w != static_cast<ssize_t>(part.size())) break;
+  }
+  const ssize_t w = ::write(pty.slave, "\x1b[5n", 4);
+  if (w > 0) frame.append("\x1b[5n", static_cast<std::size_t>(w));
+  ::fcntl(pty.slave, F_SETFL, flags);
+  ASSERT_GT(frame.size(), 4096u);
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_EQ(::write(pty.master, "\x03", 1), 1);  // Ctrl-C typed (this pty has no foreground group to signal)
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  const std::string out = pty.read_master();
+  EXPECT_EQ(out.size(), frame.size()) << "the signal key threw away what the terminal had not read yet";
+  EXPECT_TRUE(out == frame);
+}
+
 // A burst of input larger than one call's events (a paste, or keys bunched up over a slow link) is
 // returned over several calls, nothing dropped: the events past 128 of a read had been lost, the
 // terminal's status answers among them.

@@ -527,10 +527,15 @@ Terminal::Terminal(const Options& options) : options_(options) {
   g_state.have_termios = ::isatty(options.in_fd) && ::tcgetattr(options.in_fd, &g_state.saved) == 0;
   if (g_state.have_termios) {
     termios raw = g_state.saved;
-    // cfmakeraw, except ISIG: Ctrl-C and Ctrl-Z keep raising signals, whose handlers restore.
+    // cfmakeraw, except ISIG: Ctrl-C and Ctrl-Z keep raising signals, whose handlers restore. And
+    // NOFLSH: raising them, the tty would otherwise throw away the output not yet read by the
+    // terminal, and with it the status requests that end the frames, whose answers the stop and
+    // the end then waited for in vain (a second at --fps 0 in tmux, in 6 of 8 Ctrl-C), eating what
+    // was typed meanwhile.
     raw.c_iflag &= ~tcflag_t(IGNBRK | BRKINT | PARMRK | ISTRIP | INLCR | IGNCR | ICRNL | IXON);
     raw.c_oflag &= ~tcflag_t(OPOST);
     raw.c_lflag &= ~tcflag_t(ECHO | ECHONL | ICANON | IEXTEN);
+    raw.c_lflag |= NOFLSH;
     raw.c_cflag &= ~tcflag_t(CSIZE | PARENB);
     raw.c_cflag |= CS8;
     raw.c_cc[VMIN] = 1;
