@@ -59,7 +59,7 @@ SceneBuilder& builder() {
 // (what a renderer without that bookkeeping, or a freshly allocated target, costs).
 void scene_frames(benchmark::State& state, const SceneSpec* spec, Backend backend, int threads, bool full_clear) {
   Scene scene = builder().build(*spec, 0);
-  const bool turns = spec->mesh != "procedural:quads64";  // quads-64 has no rotation
+  const bool turns = !spec->fixed_view();  // quads-64 has no rotation
   Renderer renderer(RendererConfig{backend, threads, 0});
   RenderSettings settings;
   settings.shading = spec->shading;

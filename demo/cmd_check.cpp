@@ -133,7 +133,7 @@ int run_check(CheckOptions o) {
   for (const SceneSpec* spec : specs)
     for (ShadingMode m : shadings_of(o.shadings, spec->shading))
       for (Projection p : projections_of(o.projections))
-        for (float dist : spec->mesh == "procedural:quads64" ? std::vector<float>{kCanonicalDistance} : o.distances)
+        for (float dist : spec->fixed_view() ? std::vector<float>{kCanonicalDistance} : o.distances)
           for (int k : o.frames) cases.push_back({spec, {}, k, m, p, dist});
   for (const std::string& model : o.models)
     for (ShadingMode m : shadings_of(o.shadings, ShadingMode::Phong))

@@ -110,7 +110,7 @@ int run_render(RenderOptions& o) {
     height = spec->height;
   }
   if (!o.size.empty()) parse_size(o.size, width, height);
-  if (spec && spec->mesh == "procedural:quads64" && o.distance != kCanonicalDistance) {
+  if (spec && spec->fixed_view() && o.distance != kCanonicalDistance) {
     std::fprintf(stderr, "tilerast: warning: quads-64's camera is fixed (at the origin); --distance ignored\n");
   }
   RenderSettings settings = o.common.settings(spec ? spec->shading : ShadingMode::Phong);

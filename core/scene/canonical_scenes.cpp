@@ -96,7 +96,7 @@ Scene SceneBuilder::orbit_scene(const Model& m, int frame, int width, int height
 
 Scene SceneBuilder::build(const SceneSpec& spec, int frame, Projection projection, float distance) {
   const Model& m = model(spec.mesh);
-  if (spec.mesh == "procedural:quads64") {
+  if (spec.fixed_view()) {
     // SCENES.md: no placement or rotation; the camera at the origin looking down -Z.
     Scene scene;
     scene.camera = canonical_camera(spec.width, spec.height, projection);

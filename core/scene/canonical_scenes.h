@@ -17,6 +17,10 @@ struct SceneSpec {
   std::string mesh;  // asset path relative to the asset directory, or "procedural:sphere" / "procedural:quads64"
   int width, height;
   ShadingMode shading;  // the scene's defined shading (Phong diffuse, or the quads' texel colour)
+
+  // quads-64: its camera sits at the origin and its model does not turn, whatever the frame or
+  // camera distance asked for.
+  bool fixed_view() const { return mesh == "procedural:quads64"; }
 };
 
 const std::vector<SceneSpec>& canonical_scenes();
