@@ -39,7 +39,7 @@ using Clock = std::chrono::steady_clock;
 struct DemoOptions {
   std::vector<std::string> models;
   int fps = 60, frames = 0;
-  std::string hud = "on", dump_last_frame, color = "auto", glyph = "halfblock", size;
+  std::string hud = "on", dump_last_frame, color = "auto", glyph = "auto", size;
   bool hold = false;
   double distance = kCanonicalDistance;  // where the camera starts (+ and - zoom from there)
   CommonOptions common;
@@ -650,7 +650,15 @@ bool Demo::prepare() {
     po.color = o_.color == "256" ? ColorMode::Palette256 : ColorMode::TrueColor;
   }
   if (!o_.dump_last_frame.empty() && !dump_path_usable()) return false;
-  glyph_ = o_.glyph == "space" ? Glyph::Space : Glyph::HalfBlock;
+  if (o_.glyph == "auto") {
+    const LocaleCharset charset = detect_locale_charset();
+    glyph_ = charset.utf8 ? Glyph::HalfBlock : Glyph::Space;
+    if (!charset.utf8)
+      std::fprintf(stderr, "tilerast: warning: the locale is not UTF-8 (%s=%s), so the demo draws spaces, one pixel a cell (--glyph halfblock: half blocks anyway)\n",
+                   charset.variable.c_str(), charset.value.empty() ? "\"\"" : charset.value.c_str());
+  } else {
+    glyph_ = o_.glyph == "space" ? Glyph::Space : Glyph::HalfBlock;
+  }
   po.glyph = glyph_;
   hud_ = o_.hud == "on";
   distance_ = static_cast<float>(o_.distance);
@@ -821,8 +829,8 @@ Command add_demo_command(CLI::App& app) {
   cmd->add_flag("--hold", o->hold, "With --frames N: keep the last frame on screen until q, Esc or a signal")->needs(frames);
   cmd->add_option("--color", o->color, "truecolor, 256 or auto (from COLORTERM and TERM)")
       ->check(CLI::IsMember({"truecolor", "256", "auto"}));
-  cmd->add_option("--glyph", o->glyph, "halfblock (2 pixels per cell) or space (1 pixel per cell)")
-      ->check(CLI::IsMember({"halfblock", "space"}));
+  cmd->add_option("--glyph", o->glyph, "halfblock (2 pixels per cell), space (1 pixel per cell) or auto (halfblock if the locale is UTF-8)")
+      ->check(CLI::IsMember({"halfblock", "space", "auto"}));
   cmd->add_option("--size", o->size, "Fixed frame size WxH in pixels instead of following the terminal (shown clipped to it)")
       ->check(kNotEmpty);
   cmd->add_option("--distance", o->distance, "The camera's distance at the start (default 2.5; + and - zoom from there)")

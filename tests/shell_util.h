@@ -12,6 +12,10 @@
 
 namespace tr::test {
 
+// The environment the tests run the demo in, whatever the machine's: NO_COLOR unset (the demo
+// refuses to run without colour) and a UTF-8 locale (without one it draws spaces, and warns).
+inline const std::string kDemoEnv = "env -u NO_COLOR LC_ALL=C.UTF-8";
+
 inline std::string read_text(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
   std::stringstream ss;

@@ -450,7 +450,7 @@ TEST(Cli, DemoDefaultModelsComeFromTheAssets) {
   dir.write("cow.obj", "v 0 0 0\nf 1 2 3\n");
   // (In a subshell, so that its stderr is captured while the frames go to /dev/null.)
   auto demo = [&](const std::string& env) {
-    return shell("(" + env + " env -u NO_COLOR TERM=xterm-256color '" + TILERAST_BINARY + "' demo --frames 1 --size 16x16 > /dev/null)");
+    return shell("(" + env + " env -u NO_COLOR LC_ALL=C.UTF-8 TERM=xterm-256color '" + TILERAST_BINARY + "' demo --frames 1 --size 16x16 > /dev/null)");
   };
   const Result ok = demo("cd '" + dir.file("") + "' &&");
   EXPECT_EQ(ok.code, 0) << ok.out;
@@ -518,6 +518,29 @@ TEST(Cli, DemoLoadsEveryModelBeforeTakingTheScreen) {
   EXPECT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("tilerast: warning: "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("no_such_texture.png"), std::string::npos) << r.out;
+}
+
+// Half blocks need a terminal that takes UTF-8, which the locale names: without one the demo draws
+// spaces (one pixel a cell) and says so once; --glyph halfblock draws half blocks anyway.
+TEST(Cli, DemoDrawsSpacesWithoutAUtf8Locale) {
+  auto demo = [](const std::string& env, const std::string& args) {
+    return shell("env -u NO_COLOR -u LC_ALL -u LC_CTYPE -u LANG " + env + " TERM=xterm-256color '" + TILERAST_BINARY +
+                 "' demo --frames 1 --size 8x8 --hud off" + args);
+  };
+  const std::string half_block = "\xe2\x96\x80", warning = "tilerast: warning: the locale is not UTF-8";
+  const Result c = demo("LANG=C", "");
+  EXPECT_EQ(c.code, 0) << c.out;
+  EXPECT_NE(c.out.find(warning + " (LANG=C)"), std::string::npos) << c.out;
+  EXPECT_EQ(c.out.find(half_block), std::string::npos);
+  const Result unset = demo("", "");
+  EXPECT_NE(unset.out.find(warning + " (LANG=\"\")"), std::string::npos) << unset.out;
+  const Result forced = demo("LANG=C", " --glyph halfblock");
+  EXPECT_EQ(forced.out.find(warning), std::string::npos) << forced.out;
+  EXPECT_NE(forced.out.find(half_block), std::string::npos);
+  const Result utf8 = demo("LANG=C LC_CTYPE=en_US.utf8", "");
+  EXPECT_EQ(utf8.out.find(warning), std::string::npos) << utf8.out;
+  EXPECT_NE(utf8.out.find(half_block), std::string::npos);
+  EXPECT_NE(demo("LANG=C.UTF-8 LC_ALL=POSIX", "").out.find(warning + " (LC_ALL=POSIX)"), std::string::npos);
 }
 
 // `cmake --install` puts the program in <prefix>/bin and the assets in <prefix>/share/tilerast/assets,

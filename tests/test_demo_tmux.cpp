@@ -29,6 +29,7 @@ namespace tr {
 namespace {
 
 using test::exists;
+using test::kDemoEnv;
 using test::read_text;
 using test::run_output;
 using test::trim;
@@ -169,7 +170,7 @@ class DemoTmux : public ::testing::Test {
     return trim(run_output(tmux_ + " display-message -p -t " + name + " '" + format + "' 2>/dev/null"));
   }
   std::string capture(const std::string& name) { return run_output(tmux_ + " capture-pane -p -e -N -t " + name); }
-  std::string demo() const { return "env -u NO_COLOR " + bin_ + " demo"; }
+  std::string demo() const { return kDemoEnv + " " + bin_ + " demo"; }
   void tmux(const std::string& args) { ASSERT_EQ(std::system((tmux_ + " " + args).c_str()), 0) << args; }
 
   // A session running the demo for `frames` frames of `size` pixels (no HUD, uncapped, scalar),
@@ -389,7 +390,7 @@ TEST(DemoTmuxNoTerminal, RefusesOrWritesUntilTheReaderLeaves) {
   EXPECT_TRUE(WIFEXITED(refused) && WEXITSTATUS(refused) != 0);
   EXPECT_NE(read_text(d + "/err1").find("standard output is not a terminal"), std::string::npos) << read_text(d + "/err1");
 
-  const std::string piped = "timeout 20 sh -c '(env -u NO_COLOR TERM=xterm-256color " + bin +
+  const std::string piped = "timeout 20 sh -c '(env -u NO_COLOR LC_ALL=C.UTF-8 TERM=xterm-256color " + bin +
                             " demo --frames 3 --size 40x20 2>" + d + "/err2; echo $? > " + d + "/rc2) | head -c 100 > " +
                             d + "/head'";
   const int st = std::system(piped.c_str());
@@ -399,7 +400,7 @@ TEST(DemoTmuxNoTerminal, RefusesOrWritesUntilTheReaderLeaves) {
 
   // --dump-last-frame writes the frame asked for, without the HUD's row (it had been 8 x 10).
   const std::string dumped = d + "/last.png";
-  const int dump = std::system(("env -u NO_COLOR TERM=xterm-256color " + bin + " demo --frames 2 --size 8x8 --hud on --dump-last-frame " +
+  const int dump = std::system((kDemoEnv + " TERM=xterm-256color " + bin + " demo --frames 2 --size 8x8 --hud on --dump-last-frame " +
                                 dumped + " > /dev/null 2>" + d + "/err3").c_str());
   EXPECT_TRUE(WIFEXITED(dump) && WEXITSTATUS(dump) == 0) << read_text(d + "/err3");
   int w = 0, h = 0;

@@ -657,6 +657,24 @@ TEST(Terminal, EnvironmentDetection) {
   EXPECT_FALSE(terminal_env_from(nullptr, "tmux-256color", nullptr).dumb);
 }
 
+// LC_ALL, else LC_CTYPE, else LANG, the first set and not empty; its name says UTF-8 or not.
+TEST(Terminal, LocaleCharset) {
+  EXPECT_TRUE(locale_charset_from(nullptr, nullptr, "C.UTF-8").utf8);
+  EXPECT_TRUE(locale_charset_from(nullptr, nullptr, "en_US.utf8").utf8);
+  EXPECT_TRUE(locale_charset_from(nullptr, nullptr, "de_DE.Utf-8@euro").utf8);
+  EXPECT_FALSE(locale_charset_from(nullptr, nullptr, "C").utf8);
+  EXPECT_FALSE(locale_charset_from(nullptr, nullptr, "en_US.ISO-8859-1").utf8);
+  EXPECT_FALSE(locale_charset_from(nullptr, nullptr, nullptr).utf8);
+  const LocaleCharset all = locale_charset_from("POSIX", "en_US.UTF-8", "C.UTF-8");
+  EXPECT_FALSE(all.utf8);
+  EXPECT_EQ(all.variable, "LC_ALL");
+  EXPECT_EQ(all.value, "POSIX");
+  const LocaleCharset ctype = locale_charset_from("", "en_US.UTF-8", "C");
+  EXPECT_TRUE(ctype.utf8);
+  EXPECT_EQ(ctype.variable, "LC_CTYPE");
+  EXPECT_EQ(locale_charset_from(nullptr, nullptr, nullptr).variable, "LANG");
+}
+
 std::vector<InputEvent> decode_all(InputDecoder& d, std::string_view bytes) {
   InputEvent ev[64];
   const int n = d.decode(bytes.data(), bytes.size(), ev, 64);

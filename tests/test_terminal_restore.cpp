@@ -36,6 +36,7 @@ namespace {
 constexpr int kWaitMs = 10000;
 
 using test::exists;
+using test::kDemoEnv;
 using test::read_text;
 using test::run_output;
 using test::trim;
@@ -77,7 +78,7 @@ class TerminalRestore : public ::testing::Test {
   static bool have_tmux() { return std::system("command -v tmux >/dev/null 2>&1") == 0; }
 
   // The demo command line, with the colour environment of the test run neutralised.
-  std::string demo(const std::string& args, const std::string& env = "env -u NO_COLOR") const {
+  std::string demo(const std::string& args, const std::string& env = kDemoEnv) const {
     return env + " " + bin_ + " demo " + args;
   }
   static std::string std_args(const std::string& size = "40x20") {
@@ -217,7 +218,7 @@ TEST_F(TerminalRestore, UncommonFatalSignalsRestoreToo) {
 TEST_F(TerminalRestore, ExceptionInTheLoopPrintsTheErrorOnTheMainScreen) {
   REQUIRE_TMUX();
   // stderr stays on the pane: the error line must land on the main screen, after the restore.
-  start(60, 20, demo(std_args(), "env -u NO_COLOR TILERAST_TEST_THROW_AT_FRAME=5"));
+  start(60, 20, demo(std_args(), kDemoEnv + " TILERAST_TEST_THROW_AT_FRAME=5"));
   ASSERT_TRUE(wait_exit()) << "no exit after the injected exception";
   EXPECT_EQ(exit_status(), 1);
   expect_restored();
@@ -228,7 +229,7 @@ TEST_F(TerminalRestore, ExceptionInTheLoopPrintsTheErrorOnTheMainScreen) {
 
 TEST_F(TerminalRestore, AbortRestoresThenDiesOfSigabrt) {
   REQUIRE_TMUX();
-  start(60, 20, demo(std_args(), "env -u NO_COLOR TILERAST_TEST_ABORT_AT_FRAME=5") + " 2>err");
+  start(60, 20, demo(std_args(), kDemoEnv + " TILERAST_TEST_ABORT_AT_FRAME=5") + " 2>err");
   ASSERT_TRUE(wait_exit()) << "no exit after the injected abort";
   EXPECT_NE(err().find("assertion failed (injected at frame 5)"), std::string::npos) << err();
   EXPECT_EQ(exit_status(), 128 + SIGABRT) << err();
@@ -297,7 +298,7 @@ TEST_F(TerminalRestoreTiny, ResizedToOneColumnAndBack) {
 // entered.
 TEST_F(TerminalRestore, DumbTermIsRefusedWithoutTouchingTheTerminal) {
   REQUIRE_TMUX();
-  start(60, 20, demo("--fps 30 --size 40x20 --backend scalar", "env -u NO_COLOR TERM=dumb") + " 2>err");
+  start(60, 20, demo("--fps 30 --size 40x20 --backend scalar", kDemoEnv + " TERM=dumb") + " 2>err");
   ASSERT_TRUE(wait_exit());
   EXPECT_NE(exit_status(), 0);
   EXPECT_EQ(exit_status(), 1);
@@ -311,7 +312,7 @@ TEST_F(TerminalRestore, DumbTermIsRefusedWithoutTouchingTheTerminal) {
 
 TEST_F(TerminalRestore, NoColorIsRefusedWithoutTouchingTheTerminal) {
   REQUIRE_TMUX();
-  start(60, 20, demo("--fps 30 --size 40x20 --backend scalar", "env NO_COLOR=1") + " 2>err");
+  start(60, 20, demo("--fps 30 --size 40x20 --backend scalar", kDemoEnv + " NO_COLOR=1") + " 2>err");
   ASSERT_TRUE(wait_exit());
   EXPECT_NE(exit_status(), 0);
   EXPECT_EQ(exit_status(), 1);

@@ -10,10 +10,12 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
 #include <stdexcept>
+#include <utility>
 
 namespace tr {
 
@@ -33,6 +35,25 @@ TerminalEnv terminal_env_from(const char* colorterm, const char* term, const cha
 
 TerminalEnv detect_terminal_env() {
   return terminal_env_from(std::getenv("COLORTERM"), std::getenv("TERM"), std::getenv("NO_COLOR"));
+}
+
+LocaleCharset locale_charset_from(const char* lc_all, const char* lc_ctype, const char* lang) {
+  LocaleCharset c;
+  const std::pair<const char*, const char*> order[] = {{"LC_ALL", lc_all}, {"LC_CTYPE", lc_ctype}, {"LANG", lang}};
+  for (const auto& [name, value] : order) {
+    if (!value || value[0] == '\0') continue;
+    c.variable = name;
+    c.value = value;
+    break;
+  }
+  std::string lower = c.value;
+  for (char& ch : lower) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  c.utf8 = lower.find("utf-8") != std::string::npos || lower.find("utf8") != std::string::npos;
+  return c;
+}
+
+LocaleCharset detect_locale_charset() {
+  return locale_charset_from(std::getenv("LC_ALL"), std::getenv("LC_CTYPE"), std::getenv("LANG"));
 }
 
 // ---------------------------------------------------------------------------------------------

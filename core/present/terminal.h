@@ -31,6 +31,19 @@ struct TerminalEnv {
 TerminalEnv terminal_env_from(const char* colorterm, const char* term, const char* no_color);
 TerminalEnv detect_terminal_env();  // from getenv()
 
+// The locale that decides the character set, as the C library picks it: LC_ALL, else LC_CTYPE,
+// else LANG (the first that is set and not empty; none is the "C" locale). Its name says whether
+// the terminal takes UTF-8, as tmux and ncurses read it: a name without "UTF-8" (C, POSIX,
+// en_US.ISO-8859-1) means the half block U+2580 may show as '_' or as three wrong characters.
+// (By the name, not setlocale(): a UTF-8 locale that is not installed still names the terminal's.)
+struct LocaleCharset {
+  std::string variable = "LANG";  // the variable that decided, or LANG when none is set
+  std::string value;              // its value ("" when none is set)
+  bool utf8 = false;
+};
+LocaleCharset locale_charset_from(const char* lc_all, const char* lc_ctype, const char* lang);
+LocaleCharset detect_locale_charset();  // from getenv()
+
 struct TerminalSize {
   int cols = 0, rows = 0;
 };
