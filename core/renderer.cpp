@@ -5,32 +5,26 @@
 //   4 raster stage    parallel over tiles, heaviest first; a tile replays chunk 0, 1, ... in order
 //                     (3 and 4 deal their work with affinity: for_each_owned)
 //   5 lines / points  wireframe edges and points, in submission order, after the triangles
-// A frame with few triangles on several threads is banded instead (kBandedMaxTriangleWork): each
-// worker runs stages 2-4 for its own rows of tiles, sharing only the culling. Either way each tile
-// sees the same triangles in the same order, so the bytes do not depend on the path.
-// Buffers live in Impl and are reused frame to frame, so a steady-state frame does not allocate.
+// This file holds the API, stage 1 with the rest of the frame's preparation, the choice of the
+// kind of frame, and stage 5; stages 2-4 are in frame/shared_frame.cpp. A frame with few triangles
+// on several threads is banded instead (frame/banded_frame.cpp): each worker runs stages 2-4 for
+// its own rows of tiles, sharing only the culling. Either way each tile sees the same triangles in
+// the same order, so the bytes do not depend on the path. What the Renderer keeps from frame to
+// frame is in frame/frame_state.h.
 #include "renderer.h"
 
 #include <algorithm>
-#include <atomic>
-#include <chrono>
 #include <cmath>
 #include <memory>
-#include <numeric>
 #include <stdexcept>
 #include <string>
 #include <thread>
 
 #include <glm/gtc/matrix_inverse.hpp>
 
-#include "pipeline/band_rows.h"
+#include "frame/frame_state.h"
 #include "pipeline/fixed_point.h"
 #include "pipeline/lines.h"
-#include "pipeline/primitive_stage.h"
-#include "pipeline/tile_bins.h"
-#include "pipeline/tile_scratch.h"
-#include "pipeline/vertex_stage.h"
-#include "util/worker_pool.h"
 
 namespace tr {
 namespace {
@@ -40,53 +34,6 @@ namespace {
 // with 5,856 triangles, is faster on two threads: 0.243 against 0.275 ms per frame.)
 constexpr std::size_t kSmallFramePixels = 16'384;
 constexpr std::size_t kSmallFrameTriangles = 20'000;
-constexpr std::size_t kVertexBlock = 8192;
-
-// Frames with few triangles on several threads are banded: the tile rows are dealt out to the
-// workers (in turn, then by how the frame before went: BandRows) and each worker draws its band
-// start to finish: every vertex (into its own buffer), then setup and binning of the triangles that
-// reach its rows, then its tiles. Only the culling is shared: the triangles are cut into n slices
-// (shares), each culled once, by whichever worker takes it, into a list per band of the triangles
-// that reach that band's rows (cull_for_bands); a band sets up the triangles of its lists, share by
-// share. So the vertex stage is repeated in every band, but apart from those short lists nothing
-// one worker writes is read by another; in the shared pipeline, moving vertices and set-up
-// triangles between the cores' caches cost more than the stages themselves (the primitive stage
-// took as long on two threads as on one).
-// Measured on 2 threads (Scene/ benchmark, avx512): banded against shared, spot-console 0.237 ->
-// 0.183 ms, bunny-1080p 3.46 -> 2.80, spot-1080p 0.99 -> 0.87 (when every band still culled every
-// triangle); culling shared against culling in every band, bunny-1080p 2.57 -> 2.34, spot-console
-// 0.165 -> 0.162, spot-1080p 0.76 -> 0.75 (6 interleaved rounds). The repeated vertex stage is why
-// banding is bounded: the 262k-triangle sphere draws in 5.58 ms banded and 5.66 shared, sphere-1m in
-// 14.2 banded and 13.4 shared (4 interleaved rounds). Triangles x threads up to this:
-constexpr std::size_t kBandedMaxTriangleWork = 1u << 18;  // 262,144: 131k triangles on 2 threads
-
-using Clock = std::chrono::steady_clock;
-double ms_between(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
-
-struct InstanceWork {
-  const ModelInstance* instance = nullptr;
-  bool visible = false;
-  VertexStageParams vertex;
-  PrimitiveStageParams primitive;
-  std::vector<uint16_t> draw_of_material;
-  VertexBuffer vertices;
-};
-
-struct Chunk {
-  int instance;
-  std::size_t begin, end;
-};
-
-// One band of a banded frame: its own vertex results (per instance), bins and statistics.
-struct Band {
-  std::vector<VertexBuffer> vertices;
-  ChunkBins bins;
-  FrameStats stats;
-  double start = 0, vertex_end = 0, primitive_end = 0, raster_end = 0;  // ms from the frame's start
-  // What the cull pass of share b (the b-th slice of each instance's triangles) found to reach each
-  // band: lists[instance * band_count + band] (cull_for_bands).
-  std::vector<BandList> lists;
-};
 
 uint32_t to_byte(float v) { return static_cast<uint32_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); }
 
@@ -183,78 +130,20 @@ bool sphere_outside(const std::array<glm::vec4, 6>& planes, const BoundingSphere
 
 }  // namespace
 
-struct Renderer::Impl {
-  RendererConfig config;
-  RasterTileFn raster = raster_tile_scalar;
-  VertexKernels vertex_kernels;
-  SetupQuadFn setup_quad = nullptr;
-  BandCullFn band_cull = nullptr;
-  WorkerPool pool{1};
+int Renderer::Impl::thread_count() const { return config.threads > 0 ? config.threads : hardware_threads(); }
 
-  std::vector<InstanceWork> instances;
-  std::vector<DrawState> draws;
-  DrawState lighting;
-  std::vector<Chunk> chunks;
-  std::vector<ChunkBins> bins;
-  // An unbanded frame's chunks and tiles are dealt with affinity (WorkerPool::for_each_owned).
-  // Why: the primitive stage writes each chunk's set-up triangles into the chunk's arena, which the
-  // raster's tiles read. Dealt freely, chunks and tiles went to either worker, so a worker's setup
-  // wrote lines that the other core had read in the frame before; in the VM's slower phase (a
-  // cache line 3-4x slower between the vCPUs) those writes made the primitive stage scale 1.6x
-  // instead of 2x. With each worker keeping its share of the chunks and drawing the tiles whose
-  // triangles it set up most of, interleaved in that phase: sphere-1m on two threads 9.16 -> 7.99
-  // ms on avx512 (primitive stage 5.36 -> 4.57), 10.40 -> 9.21 on avx2; the 262,144-triangle
-  // sphere 3.41 -> 2.84; quads-64 (one chunk) +0.6-1.9%; in the fast phase sphere-1m 8.14 against
-  // 8.10. (The vertex stage dealt the same way gained nothing.)
-  // The claims (room for the chunks and the tiles), the slot that set up each chunk, each slot's
-  // bin entries per tile (slot-major), and the slot each tile is dealt to.
-  WorkClaims claims;
-  std::vector<int> chunk_slot, tile_owner;
-  std::vector<uint32_t> slot_weight;
-  std::vector<FrameStats> chunk_stats;
-  std::vector<std::vector<LineSegment>> chunk_lines;
-  std::vector<uint32_t> tile_order, tile_weight;
-  std::vector<RasterCounters> tile_counters;
-  std::vector<std::vector<BinRange>> thread_ranges;  // per pool slot: the tile being rastered's bins
-  std::vector<TileScratch> tile_scratch;              // per pool slot: deferred shading's buffer
-  std::vector<Band> bands;
-  BandRows band_rows;  // which band draws each tile row
-  // The most bin entries and arena bytes a band of a banded frame can need, whichever rows it is
-  // dealt (see the end of render_banded); every band keeps room for that much.
-  std::size_t banded_entries = 0, banded_arena = 0;
-  // Per share of a banded frame's cull pass: the number of the last banded frame whose cull of that
-  // share is done (frames are numbered from 1, so nothing needs clearing between frames).
-  std::unique_ptr<std::atomic<uint64_t>[]> share_culled;
-  std::size_t share_capacity = 0;
-  uint64_t banded_frames = 0;
-
-  int thread_count() const { return config.threads > 0 ? config.threads : hardware_threads(); }
-
-  void reset_pool() { pool.resize(thread_count()); }
-
-  // One TileScratch per pool slot, every one allocated before the tile pass (which slots a frame
-  // uses is up to the scheduler, and a steady-state frame must not allocate).
-  void ensure_tile_scratch() {
-    if (tile_scratch.size() < static_cast<std::size_t>(thread_count())) tile_scratch.resize(static_cast<std::size_t>(thread_count()));
-    for (TileScratch& s : tile_scratch) s.get();
-  }
-
-  template <class F>
-  void run(bool parallel, F&& f) {
-    if (parallel) pool.run(f);
-    else f();
-  }
-
-  int tile_size(int width, int height) const;
-  void prepare(const Scene& scene, const RenderSettings& settings, const Framebuffer& fb, FrameStats& stats);
-  void render(const Scene& scene, const RenderSettings& settings, Framebuffer& fb, FrameStats& stats);
-  // The pipeline of renderer.cpp's header: stages over the whole frame, each spread over the pool.
-  void render_shared(const Scene& scene, const TileGrid& grid, Framebuffer& fb, bool parallel, std::size_t total_tris,
-                     FrameStats& stats);
-  // Banded frames (see kBandedMaxTriangleWork): each worker draws its own rows start to finish.
-  void render_banded(const Scene& scene, const TileGrid& grid, Framebuffer& fb, int band_count, std::size_t total_tris,
-                     StageTimes& times);
-};
+RasterCounters Renderer::Impl::draw_tile(const FrameTarget& ft, const TileGrid& grid, int t, const BinRange* ranges,
+                                         int range_count, int slot) {
+  TileWork work{ft.target, grid.rect(t), draws.data(), ranges, range_count, ft.clear_color, true};
+  work.scratch = tile_scratch[static_cast<std::size_t>(slot)].get();
+  // Counted into a local and stored once: neighbouring tiles' counters share cache lines, and two
+  // workers bumping them per triangle made the lines bounce between the cores.
+  RasterCounters counters;
+  raster(work, counters);
+  tile_counters[t] = counters;
+  ft.clean[t] = range_count == 0;
+  return counters;
+}
 
 int Renderer::Impl::tile_size(int width, int height) const {
   if (config.tile_size > 0) return config.tile_size;
@@ -377,7 +266,7 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
   const TileGrid grid(fb.width(), fb.height(), tile_size(fb.width(), fb.height()));
   for (InstanceWork& w : instances) w.primitive.grid = &grid;
 
-  const bool banded = parallel && total_tris * static_cast<std::size_t>(threads) <= kBandedMaxTriangleWork &&
+  const bool banded = parallel && frame_is_banded(total_tris, threads) &&
                       settings.primitives == PrimitiveMode::Triangles && grid.tiles_y >= threads;
   stats.threads = parallel ? threads : 1;
   stats.banded = banded;
@@ -409,276 +298,6 @@ void Renderer::Impl::render(const Scene& scene, const RenderSettings& settings, 
     }
   }
   if (settings.primitives != PrimitiveMode::Triangles) stats.stages.lines = ms_between(lines_start, Clock::now());
-}
-
-void Renderer::Impl::render_shared(const Scene& scene, const TileGrid& grid, Framebuffer& fb, bool parallel,
-                                   std::size_t total_tris, FrameStats& stats) {
-  const int threads = thread_count();
-  // Fixed chunks of triangles. Their size only affects balance, never the image.
-  const std::size_t chunk_tris = std::clamp<std::size_t>(total_tris / (static_cast<std::size_t>(threads) * 16), 1024, 16384);
-  chunks.clear();
-  for (std::size_t i = 0; i < instances.size(); ++i) {
-    if (!instances[i].visible) continue;
-    const std::size_t n = instances[i].instance->model->mesh.triangle_count();
-    for (std::size_t b = 0; b < n; b += chunk_tris) chunks.push_back({static_cast<int>(i), b, std::min(n, b + chunk_tris)});
-  }
-  if (bins.size() < chunks.size()) bins.resize(chunks.size());
-  chunk_stats.assign(chunks.size(), FrameStats{});
-  if (chunk_lines.size() < chunks.size()) chunk_lines.resize(chunks.size());
-  // Reserved up front (one slot per pool thread) so the tile pass never allocates.
-  thread_ranges.resize(static_cast<std::size_t>(threads));
-  for (std::vector<BinRange>& r : thread_ranges) r.reserve(chunks.size());
-  ensure_tile_scratch();
-
-  const int tiles = grid.count();
-  claims.reserve(std::max(chunks.size(), static_cast<std::size_t>(tiles)));
-  chunk_slot.assign(chunks.size(), 0);
-  tile_owner.resize(static_cast<std::size_t>(tiles));
-  slot_weight.resize(static_cast<std::size_t>(threads) * static_cast<std::size_t>(tiles));
-  Clock::time_point stage_end[4];
-  stage_end[0] = Clock::now();
-  run(parallel, [&] {
-    // 2: vertices
-    auto vertex_blocks = [&](auto&& body) {
-      for (InstanceWork& w : instances) {
-        if (!w.visible) continue;
-        const std::size_t n = w.instance->model->mesh.vertex_count();
-        if (parallel && n > kVertexBlock) {  // (one block: no task to hand out)
-          pool.for_each((n + kVertexBlock - 1) / kVertexBlock, [&](std::size_t b, int) {
-            body(w, b * kVertexBlock, std::min(n, (b + 1) * kVertexBlock));
-          });
-        } else {
-          body(w, 0, n);
-        }
-      }
-    };
-    vertex_blocks([](InstanceWork& w, std::size_t b, std::size_t e) {
-      run_vertex_stage(w.instance->model->mesh, w.vertex, b, e, w.vertices);
-    });
-    stage_end[1] = Clock::now();
-
-    // 3: primitives, each chunk into its own bins
-    auto do_chunk = [&](std::size_t c) {
-      const Chunk& ch = chunks[c];
-      bins[c].reset(tiles, ch.end - ch.begin);
-      chunk_lines[c].clear();
-      FrameStats local;  // (chunk_stats[c] shares cache lines with its neighbours, see do_tile)
-      PrimitiveOutput out{&bins[c], &chunk_lines[c], &local};
-      run_primitive_stage(instances[ch.instance].primitive, ch.begin, ch.end, out);
-      chunk_stats[c] = local;
-      bins[c].finalize(tiles);
-    };
-    if (parallel) {
-      // Worker s's own chunks are the s-th of T contiguous shares: a share of a mesh's triangles
-      // mostly covers its own part of the frame, so its tiles' triangles are mostly its own.
-      const std::size_t n = chunks.size(), shares = static_cast<std::size_t>(threads);
-      pool.for_each_owned(
-          n, [](std::size_t k) { return k; }, [&](std::size_t c) { return static_cast<int>(c * shares / n); }, claims,
-          [&](std::size_t c, int slot) {
-            do_chunk(c);
-            chunk_slot[c] = slot;
-          });
-    } else {
-      for (std::size_t c = 0; c < chunks.size(); ++c) do_chunk(c);
-    }
-    stage_end[2] = Clock::now();
-
-    // 4: tiles, heaviest first so a big tile is not left for last
-    // Each tile's bin entries, and (on several threads) those each worker set up.
-    tile_weight.assign(tiles, 0);
-    if (parallel) std::fill(slot_weight.begin(), slot_weight.end(), 0u);
-    for (std::size_t c = 0; c < chunks.size(); ++c) {
-      uint32_t* by_slot = parallel ? &slot_weight[static_cast<std::size_t>(chunk_slot[c]) * static_cast<std::size_t>(tiles)] : nullptr;
-      for (int t = 0; t < tiles; ++t) {
-        const uint32_t entries = bins[c].count(t);
-        tile_weight[t] += entries;
-        if (by_slot) by_slot[t] += entries;
-      }
-    }
-    if (parallel) {  // each tile to the worker that set up most of its bin entries
-      for (int t = 0; t < tiles; ++t) {
-        int best = t % threads;  // (an empty tile: dealt in turn)
-        for (int k = 0; k < threads; ++k)
-          if (slot_weight[static_cast<std::size_t>(k) * tiles + t] > slot_weight[static_cast<std::size_t>(best) * tiles + t]) best = k;
-        tile_owner[t] = best;
-      }
-    }
-    tile_order.resize(tiles);
-    std::iota(tile_order.begin(), tile_order.end(), 0u);
-    // (std::sort with the index as tie-break: a strict total order, and no temporary buffer.)
-    std::sort(tile_order.begin(), tile_order.end(), [&](uint32_t a, uint32_t b) {
-      return tile_weight[a] != tile_weight[b] ? tile_weight[a] > tile_weight[b] : a < b;
-    });
-    tile_counters.assign(tiles, RasterCounters{});
-    const RasterTarget target{fb.renderer_color(), fb.renderer_depth(), fb.renderer_overdraw(), fb.stride()};
-    std::vector<uint8_t>& clean = fb.clean_tiles(grid.tile_size, tiles, scene.clear_color);
-    auto do_tile = [&](int t, int slot) {
-      if (tile_weight[t] == 0 && clean[t]) return;  // already exactly the clear state
-      std::vector<BinRange>& ranges = thread_ranges[static_cast<std::size_t>(slot)];
-      ranges.clear();
-      for (std::size_t c = 0; c < chunks.size(); ++c) {
-        const BinRange r = bins[c].range(t);
-        if (r.count) ranges.push_back(r);
-      }
-      TileWork work{target, grid.rect(t), draws.data(), ranges.data(), static_cast<int>(ranges.size()), scene.clear_color, true};
-      work.scratch = tile_scratch[static_cast<std::size_t>(slot)].get();
-      // Counted into a local and stored once: neighbouring tiles' counters share cache lines, and
-      // two workers bumping them per triangle made the lines bounce between the cores.
-      RasterCounters counters;
-      raster(work, counters);
-      tile_counters[t] = counters;
-      clean[t] = ranges.empty();
-    };
-    if (parallel) {
-      pool.for_each_owned(
-          static_cast<std::size_t>(tiles), [&](std::size_t k) { return tile_order[k]; },
-          [&](std::size_t t) { return tile_owner[t]; }, claims, [&](std::size_t t, int slot) { do_tile(static_cast<int>(t), slot); });
-    } else {
-      for (int i = 0; i < tiles; ++i) do_tile(static_cast<int>(tile_order[i]), 0);
-    }
-  });
-  stage_end[3] = Clock::now();
-  stats.stages.vertex = ms_between(stage_end[0], stage_end[1]);
-  stats.stages.primitive = ms_between(stage_end[1], stage_end[2]);
-  stats.stages.raster = ms_between(stage_end[2], stage_end[3]);
-  for (const FrameStats& s : chunk_stats) stats.add_geometry(s);
-}
-
-void Renderer::Impl::render_banded(const Scene& scene, const TileGrid& grid, Framebuffer& fb, int band_count,
-                                   std::size_t total_tris, StageTimes& times) {
-  if (bands.size() < static_cast<std::size_t>(band_count)) bands.resize(static_cast<std::size_t>(band_count));
-  const int tiles = grid.count();
-  tile_counters.assign(tiles, RasterCounters{});
-  const RasterTarget target{fb.renderer_color(), fb.renderer_depth(), fb.renderer_overdraw(), fb.stride()};
-  std::vector<uint8_t>& clean = fb.clean_tiles(grid.tile_size, tiles, scene.clear_color);
-  ensure_tile_scratch();
-  // The lists have room for every triangle of their share before the workers start: a share,
-  // once taken, must be finished (the other workers wait for it), so its pass may not throw.
-  const std::size_t n = static_cast<std::size_t>(band_count);
-  for (std::size_t s = 0; s < n; ++s) {
-    bands[s].lists.resize(instances.size() * n);
-    for (std::size_t i = 0; i < instances.size(); ++i) {
-      const std::size_t tris = instances[i].visible ? instances[i].instance->model->mesh.triangle_count() : 0;
-      for (std::size_t t = 0; t < n; ++t) bands[s].lists[i * n + t].make_room(tris * (s + 1) / n - tris * s / n);
-    }
-  }
-  band_rows.deal(grid.tiles_y, band_count);
-  const uint16_t* row_table = band_rows.table();
-  if (share_capacity < n) {
-    share_culled = std::make_unique<std::atomic<uint64_t>[]>(n);
-    for (std::size_t s = 0; s < n; ++s) share_culled[s].store(0);
-    share_capacity = n;
-  }
-  const uint64_t frame_number = ++banded_frames;
-  std::atomic<std::size_t> next_share{0};
-  const Clock::time_point frame_start = Clock::now();
-  pool.run([&] {
-    pool.for_each(n, [&](std::size_t b, int slot) {
-      Band& band = bands[b];
-      band.start = ms_between(frame_start, Clock::now());
-      band.vertices.resize(instances.size());
-      band.bins.reset(tiles, total_tris / n + 1);
-      band.stats = FrameStats{};
-      auto params = [&](std::size_t i) {
-        PrimitiveStageParams pp = instances[i].primitive;
-        pp.vertices = &band.vertices[i];
-        pp.band = TileBand{static_cast<int>(b), band_count, row_table};
-        return pp;
-      };
-      for (std::size_t i = 0; i < instances.size(); ++i) {
-        const InstanceWork& w = instances[i];
-        if (!w.visible) continue;
-        const Mesh& mesh = w.instance->model->mesh;
-        VertexBuffer& vb = band.vertices[i];
-        vb.resize(mesh.vertex_count(), w.vertex.layout);
-        run_vertex_stage(mesh, w.vertex, 0, mesh.vertex_count(), vb);
-      }
-      band.vertex_end = ms_between(frame_start, Clock::now());
-      // The cull pass, share by share, whoever is free taking the next (so no worker waits for one
-      // that has not started); then setup and binning of what each share listed for this band, in
-      // share order, which is submission order, each share's list as soon as its cull is done. (A
-      // worker takes shares only before it waits for any, and finishes each one it takes, so every
-      // share it waits for is finished. Waiting for them all first cost bunny-1080p on 2 threads
-      // a few percent: the worker ending its cull first idled until the other ended its own.)
-      for (std::size_t s; (s = next_share.fetch_add(1)) < n;) {
-        for (std::size_t i = 0; i < instances.size(); ++i) {
-          BandList* lists = &bands[s].lists[i * n];
-          for (std::size_t t = 0; t < n; ++t) lists[t].clear();
-          if (!instances[i].visible) continue;
-          const std::size_t tris = instances[i].instance->model->mesh.triangle_count();
-          cull_for_bands(params(i), tris * s / n, tris * (s + 1) / n, lists, band.stats);
-        }
-        share_culled[s].store(frame_number, std::memory_order_release);
-      }
-      auto wait_for_share = [&](std::size_t s) {
-        while (share_culled[s].load(std::memory_order_acquire) != frame_number) std::this_thread::yield();
-      };
-      wait_for_share(0);
-      const Clock::time_point rows_start = Clock::now();
-      PrimitiveOutput out{&band.bins, nullptr, &band.stats};
-      for (std::size_t i = 0; i < instances.size(); ++i) {
-        if (!instances[i].visible) continue;
-        PrimitiveStageParams pp = params(i);
-        for (std::size_t s = 0; s < n; ++s) {
-          wait_for_share(s);
-          const BandList& list = bands[s].lists[i * n + b];
-          pp.listed = list.data();
-          run_primitive_stage(pp, 0, list.size(), out);
-        }
-      }
-      band.bins.finalize(tiles);
-      band.primitive_end = ms_between(frame_start, Clock::now());
-      for (int ty = 0; ty < grid.tiles_y; ++ty) {
-        if (row_table[ty] != b) continue;
-        uint64_t entries = 0, shaded = 0;
-        int drawn = 0;
-        for (int tx = 0; tx < grid.tiles_x; ++tx) {
-          const int t = ty * grid.tiles_x + tx;
-          const BinRange range = band.bins.range(t);
-          if (range.count == 0 && clean[t]) continue;  // already exactly the clear state
-          TileWork work{target, grid.rect(t), draws.data(), &range, range.count ? 1 : 0, scene.clear_color, true};
-          work.scratch = tile_scratch[static_cast<std::size_t>(slot)].get();
-          RasterCounters counters;
-          raster(work, counters);
-          tile_counters[t] = counters;
-          clean[t] = range.count == 0;
-          entries += range.count;
-          shaded += counters.pixels_shaded;
-          ++drawn;
-        }
-        band_rows.record(ty, entries, shaded, drawn);
-      }
-      const Clock::time_point rows_end = Clock::now();
-      band.raster_end = ms_between(frame_start, rows_end);
-      const std::chrono::duration<double> before = rows_start - frame_start, rows = rows_end - rows_start;
-      band_rows.record_band(static_cast<int>(b), before.count(), rows.count());
-    });
-  });
-  const Band* last = &bands[0];
-  for (std::size_t b = 1; b < n; ++b)
-    if (bands[b].raster_end > last->raster_end) last = &bands[b];
-  times.band_start = last->start;
-  times.vertex = last->vertex_end - last->start;
-  times.primitive = last->primitive_end - last->vertex_end;
-  times.raster = last->raster_end - last->primitive_end;
-  // What this frame would need of one band dealt every row: all its bin entries (each belongs to
-  // the band of its tile), and every triangle set up (each is counted by one band, the pieces of a
-  // clipped one by band 0), plus four, as setup is handed room for a triangle (four, SetupQuad)
-  // before it knows whether it keeps them. Neither depends on the deal, so frames already seen
-  // never grow a band.
-  std::size_t entries = 0, triangles = kQuadLanes;
-  uint32_t bytes = 0;
-  for (std::size_t b = 0; b < n; ++b) {
-    entries += bands[b].bins.entry_count();
-    triangles += bands[b].stats.screen_triangles;
-  }
-  for (const InstanceWork& w : instances) bytes = std::max(bytes, arena_triangle_bytes(w.primitive));
-  const std::size_t arena = triangles * bytes;
-  if (entries > banded_entries || arena > banded_arena) {  // (a frame that grew something already)
-    banded_entries = std::max(banded_entries, entries);
-    banded_arena = std::max(banded_arena, arena);
-    for (Band& band : bands) band.bins.reserve(banded_entries, banded_arena);
-  }
 }
 
 // The configuration is checked as the setters check it (the constructor had taken -5 threads as 0

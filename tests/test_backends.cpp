@@ -516,7 +516,7 @@ TEST_P(BackendBitExact, RandomSoupsMatchScalar) {
 // ---------------------------------------------------------------------------------------------
 // Determinism
 
-// Console-size frames on several threads are banded (renderer.cpp): with the tile size fixed, every
+// Console-size frames on several threads are banded (frame/banded_frame.cpp): with the tile size fixed, every
 // statistic, bin entries included, must be that of the one-thread frame, for any band count; the
 // bytes are checked by the matrix above. Clipped triangles (the camera close enough to cut the
 // model by the near plane and the guard band) take the bands' clipping path.

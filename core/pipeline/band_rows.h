@@ -1,5 +1,5 @@
 #pragma once
-// Which band of a banded frame (renderer.cpp) draws each tile row. A band's worker sets up and
+// Which band of a banded frame (frame/banded_frame.cpp) draws each tile row. A band's worker sets up and
 // draws only the triangles that reach its rows, so its time follows the work in them and the speed
 // of the core it runs on. Dealing the rows in turn (row r to band r % n) leaves one band later
 // whenever the model's detail falls unevenly on odd and even rows, or one core is slower (on the

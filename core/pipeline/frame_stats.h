@@ -3,9 +3,9 @@
 
 namespace tr {
 
-// Where a frame's time went: wall-clock milliseconds of each stage of renderer.cpp. In the shared
-// pipeline the stages follow one another (each ends when its last worker does). In a banded frame
-// every worker runs them all for its own rows; the times are those of the band that ended last,
+// Where a frame's time went: wall-clock milliseconds of each stage (renderer.cpp, frame/). In the
+// shared pipeline the stages follow one another (each ends when its last worker does). In a banded
+// frame every worker runs them all for its own rows; the times are those of the band that ended last,
 // the frame's critical path (its primitive stage includes the wait for the other workers' shares of
 // the cull pass), and band_start is how long after the frame's start that band began (a worker
 // waking up, or one that drew another band first: on a loaded machine this had been counted as
@@ -43,7 +43,7 @@ struct FrameStats {
   StageTimes stages;
   // How the frame ran: on how many threads (a frame too small to share runs on the calling thread
   // alone, whatever the renderer's count), and whether banded (each worker its own tile rows, every
-  // stage) or shared (each stage over all workers), see renderer.cpp.
+  // stage) or shared (each stage over all workers), see frame/frame_state.h.
   int threads = 1;
   bool banded = false;
 

@@ -36,7 +36,7 @@ struct PrimitiveStageParams {
   // triangles as setup_triangle), except under flat shading and in wireframe.
   SetupQuadFn setup_quad = nullptr;
   const TileGrid* grid = nullptr;
-  // A banded frame (renderer.cpp) first runs cull_for_bands over slices of the triangles, which
+  // A banded frame (frame/banded_frame.cpp) first runs cull_for_bands over slices of the triangles, which
   // lists for every band the triangles that can reach its tile rows; then, per band, this stage
   // over those lists (`listed`), binning only to the band's rows. Each triangle is counted in
   // exactly one band, so the bands' statistics add up to those of an unbanded frame.
