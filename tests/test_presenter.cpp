@@ -1089,5 +1089,48 @@ TEST(Terminal, SuspendReadsTheAnswersStillOnTheirWay) {
   ASSERT_TRUE(WIFEXITED(status));
 }
 
+// What is typed once Ctrl-Z's answers are in is the shell's: the stop reads what was queued before
+// it (keys for the demo) and then no more than the answers it waits for, and gives the terminal
+// back without flushing the input. (It had read in blocks and flushed: the first keys of a command
+// typed 50 ms after Ctrl-Z were lost in 1 of 10 stops.)
+TEST(Terminal, SuspendLeavesWhatIsTypedAfterItForTheShell) {
+  Pty pty;
+  ASSERT_GE(pty.slave, 0);
+  ASSERT_EQ(::write(pty.master, "\x1b[A", 3), 3);  // an arrow for the demo, not read before the stop
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    {
+      Terminal term({.in_fd = pty.slave, .out_fd = pty.slave});
+      Terminal::note_status_request_sent();
+      Terminal::note_status_request_written();
+      Terminal::note_status_answer_read();
+      Terminal::note_status_request_sent();
+      Terminal::note_status_request_written();
+      ::raise(SIGTSTP);
+    }
+    ::_exit(0);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  // The answer, and straight after it the shell's command, in one write.
+  ASSERT_EQ(::write(pty.master, "\x1b[0nls\r", 7), 7);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, WUNTRACED), pid);
+  ASSERT_TRUE(WIFSTOPPED(status));
+  EXPECT_TRUE(pty.canonical());
+  std::string left;
+  for (;;) {
+    pollfd pfd{pty.slave, POLLIN, 0};
+    if (::poll(&pfd, 1, 100) <= 0) break;
+    char buf[64];
+    const ssize_t n = ::read(pty.slave, buf, sizeof buf);
+    if (n <= 0) break;
+    left.append(buf, std::size_t(n));
+  }
+  EXPECT_EQ(left, "ls\r");
+  ::kill(pid, SIGCONT);
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+}
+
 }  // namespace
 }  // namespace tr

@@ -309,9 +309,12 @@ void put_gate(int previous) {
   if (previous != kGateClosed) g_gate.store(previous);
 }
 
-void restore_now() {
+// `when` TCSAFLUSH drops the input not read yet (keys and mouse reports meant for the demo, which
+// would otherwise be typed into the shell); the stop passes TCSADRAIN, having read what was meant
+// for the demo itself (drain_answers).
+void restore_now(int when = TCSAFLUSH) {
   write_all(g_state.out_fd, g_state.restore, g_state.restore_len);
-  if (g_state.have_termios) ::tcsetattr(g_state.in_fd, TCSAFLUSH, &g_state.saved);
+  if (g_state.have_termios) ::tcsetattr(g_state.in_fd, when, &g_state.saved);
 }
 
 void enter_now() {
@@ -345,28 +348,39 @@ void count_answer() {
 // Reads input, and drops it, until the status requests written and still unanswered have their
 // answers (for answer_wait_ms at most, a second unless told otherwise; 200 ms for a terminal that
 // has not answered any yet, which may never): answers that came after the terminal is given back
-// would be typed into the shell. The input is raw and unechoed until then. poll, read and
-// clock_gettime are async-signal-safe.
+// would be typed into the shell. The input is raw and unechoed until then. What was queued when the
+// stop came is read too (typed for the demo: the tty raises SIGTSTP as the Ctrl-Z comes in), but
+// after that no more at a time than the answers owed, so what is typed for the shell once the last
+// answer is in stays queued for it (the stop gives the terminal back with TCSADRAIN). Of a command
+// typed 50 ms after Ctrl-Z, the first keys had been lost in 1 of 10 stops. ioctl, poll, read and
+// clock_gettime are async-signal-safe (ioctl as the system call it is here).
 void drain_answers() {
   static constexpr char kAnswer[] = "\x1b[0n";
+  constexpr int kAnswerBytes = 4;
   const int64_t give_up = monotonic_ns() + (g_state.answering ? g_state.answer_wait_ms.load() : 200) * 1000000LL;
   int matched = 0;  // bytes of kAnswer read so far
+  int typed_before = 0;  // bytes queued when the stop came
+  if (::ioctl(g_state.in_fd, FIONREAD, &typed_before) < 0) typed_before = 0;
   char buf[256];
-  while (g_state.unanswered.load() > g_state.unwritten.load()) {
+  for (;;) {
+    const int owed = (g_state.unanswered.load() - g_state.unwritten.load()) * kAnswerBytes - matched;
+    const int want = std::min(static_cast<int>(sizeof buf), std::max(typed_before, owed));
+    if (want <= 0) break;
     const int64_t left_ms = (give_up - monotonic_ns()) / 1000000;
     if (left_ms <= 0) break;
     pollfd pfd{g_state.in_fd, POLLIN, 0};
     const int r = ::poll(&pfd, 1, int(left_ms));
     if (r < 0 && errno == EINTR) continue;
     if (r <= 0 || !(pfd.revents & POLLIN)) break;
-    const ssize_t n = ::read(g_state.in_fd, buf, sizeof buf);
+    const ssize_t n = ::read(g_state.in_fd, buf, static_cast<std::size_t>(want));
     if (n <= 0) {
       if (n < 0 && (errno == EINTR || errno == EAGAIN)) continue;
       break;
     }
+    typed_before = std::max(0, typed_before - static_cast<int>(n));
     for (ssize_t i = 0; i < n; ++i) {
       matched = buf[i] == kAnswer[matched] ? matched + 1 : buf[i] == kAnswer[0] ? 1 : 0;
-      if (matched == 4) {
+      if (matched == kAnswerBytes) {
         matched = 0;
         count_answer();
       }
@@ -381,7 +395,7 @@ void on_stop_signal(int) {
   const bool active = g_state.active;
   if (active) {
     drain_answers();
-    restore_now();
+    restore_now(TCSADRAIN);
   }
   ::raise(SIGSTOP);  // SIGSTOP cannot be ignored, even in an orphaned process group
   // Continued. The terminal is taken again before the gate opens: the rest of a frame the stop cut
