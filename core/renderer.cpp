@@ -331,8 +331,9 @@ void Renderer::set_threads(int threads) {
   if (threads < 0 || threads > kMaxThreads) {
     throw std::invalid_argument("thread count " + std::to_string(threads) + " is outside 0 .. " + std::to_string(kMaxThreads));
   }
+  // The pool first: when it cannot have its threads it throws as it was, and so does the config.
+  impl_->pool.resize(threads > 0 ? threads : hardware_threads());
   impl_->config.threads = threads;
-  impl_->reset_pool();
 }
 
 void Renderer::set_tile_size(int tile_size) {

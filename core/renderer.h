@@ -40,7 +40,7 @@ struct RendererConfig {
 // borrowed: they must outlive the render() calls that draw them.
 class Renderer {
  public:
-  // Throws std::invalid_argument for a configuration the setters below refuse.
+  // Throws what the setters below throw for the configuration's values.
   explicit Renderer(const RendererConfig& config = {});
   ~Renderer();
   Renderer(const Renderer&) = delete;
@@ -55,7 +55,9 @@ class Renderer {
   void render(const Scene& scene, const RenderSettings& settings, Framebuffer& fb, FrameStats* stats = nullptr);
 
   void set_backend(Backend b);  // throws std::invalid_argument when the CPU lacks it
-  void set_threads(int threads);      // throws std::invalid_argument outside 0 .. kMaxThreads
+  // Throws std::invalid_argument outside 0 .. kMaxThreads, and std::runtime_error, the Renderer
+  // unchanged, when the system will not start that many threads (a process limit, ulimit -v).
+  void set_threads(int threads);
   void set_tile_size(int tile_size);  // 0 = automatic; throws std::invalid_argument for other sizes
 
   Backend backend() const;

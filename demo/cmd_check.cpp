@@ -246,7 +246,7 @@ Command add_check_command(CLI::App& app) {
     try {
       return run_check(*o);
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "tilerast: error: %s\n", e.what());
+      std::fprintf(stderr, "tilerast: error: %s\n", error_text(e).c_str());
       return 2;
     }
   };

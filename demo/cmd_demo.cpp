@@ -18,6 +18,7 @@
 #include <mutex>
 #include <optional>
 #include <stdexcept>
+#include <system_error>
 #include <string>
 #include <thread>
 #include <vector>
@@ -330,7 +331,11 @@ void Demo::handle_event(const InputEvent& e) {
   };
   auto cycle_threads = [&] {
     auto it = std::upper_bound(thread_counts_.begin(), thread_counts_.end(), renderer_->threads());
-    renderer_->set_threads(it == thread_counts_.end() ? thread_counts_.front() : *it);
+    try {
+      renderer_->set_threads(it == thread_counts_.end() ? thread_counts_.front() : *it);
+    } catch (const std::runtime_error&) {  // the system would not start that many: back to the first
+      renderer_->set_threads(thread_counts_.front());
+    }
   };
   switch (e.key) {
     case Key::Left: yaw_ -= kKeyStepDeg; break;
@@ -455,7 +460,13 @@ void Demo::draw_hud() {
 void Demo::start_present(FrameSlot& slot, bool must_deliver) {
   in_flight_ = true;
   last_presented_ = &slot;
-  if (!presenting_.joinable()) presenting_ = std::thread([this] { present_loop(); });
+  if (!presenting_.joinable()) {
+    try {
+      presenting_ = std::thread([this] { present_loop(); });
+    } catch (const std::system_error& e) {
+      throw std::runtime_error(std::string("cannot start the presenting thread: ") + e.code().message());
+    }
+  }
   {
     const std::lock_guard<std::mutex> lock(present_mutex_);
     job_view_ = on_screen(slot.view());
@@ -626,7 +637,7 @@ int Demo::run() {
     }
     if (o_.hold && delivered) hold_last_frame();
   } catch (const std::exception& e) {
-    error = e.what();
+    error = error_text(e);
   }
   return shut_down(error, loop_seconds);
 }
@@ -801,7 +812,7 @@ int Demo::shut_down(const std::string& error, double loop_seconds) {
     std::fprintf(stderr, "tilerast: error: %s\n", error.empty() ? output_error_.c_str() : error.c_str());
     status = 1;
   }
-  if (o_.frames > 0 || o_.common.verbose) print_statistics(loop_seconds);
+  if (status == 0 && (o_.frames > 0 || o_.common.verbose)) print_statistics(loop_seconds);  // (an error is one line)
   if (signalled && status == 0) {
     // As a shell reports a process the signal ended: 128 + its number (130 for Ctrl-C).
     std::fprintf(stderr, "tilerast: stopped by a signal (%s)\n", strsignal(signalled));

@@ -1,6 +1,8 @@
 // tilerast: render (to PNG), demo (in the terminal), check (every backend against the scalar
 // reference), info (CPU and backend).
+#include <atomic>
 #include <cerrno>
+#include <cstdlib>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -9,8 +11,32 @@
 #include <vector>
 
 #include "commands.h"
+#include "options.h"
+
+namespace {
+
+// An exception that nothing catches, on any thread (say, a library thread that could not start
+// another): one error line in place of the runtime's "terminate called after throwing ..." lines,
+// then the abort, on which a demo's terminal is restored (Terminal's SIGABRT handler).
+[[noreturn]] void on_terminate() {
+  static std::atomic<bool> said{false};
+  if (!said.exchange(true)) {
+    try {
+      if (std::exception_ptr e = std::current_exception()) std::rethrow_exception(e);
+      std::fprintf(stderr, "tilerast: error: terminated\n");
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "tilerast: error: %s\n", e.what());
+    } catch (...) {
+      std::fprintf(stderr, "tilerast: error: an exception of unknown type\n");
+    }
+  }
+  std::abort();
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
+  std::set_terminate(on_terminate);
   // A file size limit (ulimit -f) is then an error from write() (EFBIG), reported with the file kept
   // as it was, instead of the signal killing the program with its temporary file left behind.
   std::signal(SIGXFSZ, SIG_IGN);
@@ -86,7 +112,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "tilerast: error: %s\n", e.what());
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "tilerast: error: %s\n", e.what());
+    std::fprintf(stderr, "tilerast: error: %s\n", tr::cli::error_text(e).c_str());
     return 1;
   }
   return 1;

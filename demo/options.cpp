@@ -1,6 +1,7 @@
 #include "options.h"
 
 #include <algorithm>
+#include <new>
 #include <charconv>
 #include <cstdio>
 #include <optional>
@@ -106,6 +107,10 @@ CLI::Validator list_of_items(const CLI::Validator& item) {
         return std::string();
       },
       item.get_description() + "[,...]", "list of " + item.get_name());
+}
+
+std::string error_text(const std::exception& e) {
+  return dynamic_cast<const std::bad_alloc*>(&e) ? "out of memory" : e.what();
 }
 
 std::string count_of(long long n, const std::string& noun) { return std::to_string(n) + " " + noun + (n == 1 ? "" : "s"); }

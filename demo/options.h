@@ -3,6 +3,7 @@
 // (add_engine_to: backend, threads, tiles), `check` the settings (add_settings_to: primitives,
 // cull, filter) beside lists of its own.
 #include <cstdio>
+#include <exception>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -52,6 +53,10 @@ std::vector<int> list_numbers(const std::vector<std::string>& lists);
 
 // unlit, flat, gouraud or phong; `otherwise` for any other name (an option left empty).
 ShadingMode shading_mode(const std::string& name, ShadingMode otherwise);
+
+// What an error line says of an exception: its what(), but "out of memory" for std::bad_alloc
+// (whose what() is "std::bad_alloc").
+std::string error_text(const std::exception& e);
 
 // (To `to`: stderr where stdout carries a PNG.)
 // last_of_several: the statistics are the last of a run's frames (render --frames N), said in the

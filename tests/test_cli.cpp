@@ -243,6 +243,28 @@ TEST(Cli, HoldNeedsFrames) {
   EXPECT_EQ(r.code, 2);
 }
 
+// Threads the system will not start (here: stacks that do not fit in the address space left by
+// ulimit -v) are one error line, before any frame. oneTBB starts its workers from its own workers
+// too, and one failing there had ended the process in std::terminate ("terminate called after
+// throwing an instance of 'std::runtime_error'", status 134). Out of memory is said as such, not
+// as "std::bad_alloc". (Not under the sanitizers, whose shadow memory needs no address-space limit.)
+TEST(Cli, WhatTheSystemWillNotGiveIsOneErrorLine) {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "ulimit -v and the sanitizers' shadow memory do not mix";
+#else
+  TempDir dir;
+  const std::string out = dir.file("x.png");
+  const Result threads = shell("(ulimit -v 150000 && '" + std::string(TILERAST_BINARY) +
+                               "' render --scene spot-console --threads 64 --out '" + out + "')");
+  expect_error(threads, "cannot start 64 threads: only ");
+  EXPECT_EQ(threads.code, 1);
+  const Result memory = shell("(ulimit -v 300000 && '" + std::string(TILERAST_BINARY) +
+                              "' render --scene spot-console --size 8000x8000 --threads 1 --out '" + out + "')");
+  expect_error(memory, "out of memory");
+  EXPECT_EQ(memory.code, 1);
+#endif
+}
+
 // A number option names what is wrong with its value (CLI11's range check had said "Value abc not in
 // range 0 to 256" of what is no number at all).
 TEST(Cli, BadNumbers) {

@@ -112,8 +112,6 @@ struct Renderer::Impl {
 
   int thread_count() const;
 
-  void reset_pool() { pool.resize(thread_count()); }
-
   // One TileScratch per pool slot, every one allocated before the tile pass (which slots a frame
   // uses is up to the scheduler, and a steady-state frame must not allocate).
   void ensure_tile_scratch() {

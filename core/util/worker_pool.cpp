@@ -1,9 +1,16 @@
 #include "util/worker_pool.h"
 
 #ifndef TILERAST_STD_THREADS
+#include <pthread.h>
+
+#include <condition_variable>
+#include <cstring>
 #include <memory>
 #include <mutex>
 #include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include <oneapi/tbb/global_control.h>
 #endif
@@ -41,12 +48,65 @@ SharedLimit& shared_limit() {
   return *limit;
 }
 
+// Starts `count` threads of `stack` bytes of stack that wait until all have started, then lets
+// them end and joins them: how many could run at once, and the error of the first that could not
+// (0 if none failed).
+int try_threads(int count, std::size_t stack, int& error) {
+  struct Gate {
+    std::mutex mutex;
+    std::condition_variable opened;
+    bool open = false;
+  } gate;
+  auto wait = [](void* arg) -> void* {
+    Gate& g = *static_cast<Gate*>(arg);
+    std::unique_lock<std::mutex> lock(g.mutex);
+    g.opened.wait(lock, [&] { return g.open; });
+    return nullptr;
+  };
+  pthread_attr_t attr;
+  ::pthread_attr_init(&attr);
+  if (stack > 0) ::pthread_attr_setstacksize(&attr, stack);
+  std::vector<pthread_t> started;
+  started.reserve(static_cast<std::size_t>(count));
+  error = 0;
+  for (int i = 0; i < count; ++i) {
+    pthread_t t;
+    error = ::pthread_create(&t, &attr, wait, &gate);
+    if (error != 0) break;
+    started.push_back(t);
+  }
+  ::pthread_attr_destroy(&attr);
+  {
+    const std::lock_guard<std::mutex> lock(gate.mutex);
+    gate.open = true;
+  }
+  gate.opened.notify_all();
+  for (pthread_t t : started) ::pthread_join(t, nullptr);
+  return static_cast<int>(started.size());
+}
+
 }  // namespace
 #endif
 
 void WorkerPool::resize(int threads) {
   const int n = threads < 1 ? 1 : threads;
 #ifndef TILERAST_STD_THREADS
+  if (n == threads_ && arena_.is_active()) return;
+  // oneTBB starts its workers when work first needs them, some of them from its other workers: a
+  // pthread_create that fails there (a limit on the user's processes, ulimit -v) throws where
+  // nothing can catch it, and the process ended in std::terminate. So the threads are tried first,
+  // here, with oneTBB's stack size, and a pool that could not have them all is refused with the
+  // pool left as it was. (oneTBB's sleeping workers of earlier pools count against the same limit,
+  // so at its very edge a pool it could have run may be refused.)
+  if (n > 1) {
+    int error = 0;
+    const std::size_t stack = tbb::global_control::active_value(tbb::global_control::thread_stack_size);
+    const int started = try_threads(n - 1, stack, error);
+    if (started < n - 1) {
+      throw std::runtime_error("cannot start " + std::to_string(n) + " threads: only " + std::to_string(started + 1) +
+                               " could run at once (" + std::strerror(error) + ")");
+    }
+  }
   arena_.terminate();
   {
     SharedLimit& limit = shared_limit();
