@@ -115,14 +115,23 @@ ColorMode auto_color_mode(const TerminalEnv& env) {
 
 // For the terminal-restore tests: TILERAST_TEST_THROW_AT_FRAME=N throws from the frame loop at
 // frame N, TILERAST_TEST_ABORT_AT_FRAME=N aborts there as a failed debug assertion would.
+// The frame number a variable names, -1 for none, or for what is no whole number ("abc" had been
+// frame 0).
+long long frame_from_env(const char* name) {
+  const char* v = std::getenv(name);
+  if (!v || !*v) return -1;
+  char* end = nullptr;
+  errno = 0;
+  const long long n = std::strtoll(v, &end, 10);
+  return *end == '\0' && errno == 0 && n >= 0 ? n : -1;
+}
+
 void test_failure_hook(long long frame) {
   static const long long throw_at = [] {
-    const char* v = std::getenv("TILERAST_TEST_THROW_AT_FRAME");
-    return v && *v ? std::atoll(v) : -1LL;
+    return frame_from_env("TILERAST_TEST_THROW_AT_FRAME");
   }();
   static const long long abort_at = [] {
-    const char* v = std::getenv("TILERAST_TEST_ABORT_AT_FRAME");
-    return v && *v ? std::atoll(v) : -1LL;
+    return frame_from_env("TILERAST_TEST_ABORT_AT_FRAME");
   }();
   if (frame == throw_at) throw std::runtime_error("test failure injected at frame " + std::to_string(frame));
   if (frame == abort_at) {
@@ -721,12 +730,13 @@ bool Demo::dump_path_usable() const {
     return false;
   }
   // A directory, or a file that can be neither written nor replaced (/proc/version).
-  const char* why = nullptr;
+  // (With the system's reason: a read-only file system and a directory not ours read alike.)
+  std::string why;
   if (std::filesystem::is_directory(path, ec)) why = "is a directory";
-  else if (::access(path.c_str(), F_OK) == 0 && ::access(path.c_str(), W_OK) != 0) why = "cannot be written";
-  else if (::access(dir.empty() ? "." : dir.c_str(), W_OK) != 0 && ::access(path.c_str(), F_OK) != 0) why = "cannot be created there";
-  if (why) {
-    std::fprintf(stderr, "tilerast: error: --dump-last-frame %s %s\n", path.c_str(), why);
+  else if (::access(path.c_str(), F_OK) == 0 && ::access(path.c_str(), W_OK) != 0) why = std::string("cannot be written (") + std::strerror(errno) + ")";
+  else if (::access(dir.empty() ? "." : dir.c_str(), W_OK) != 0 && ::access(path.c_str(), F_OK) != 0) why = std::string("cannot be created there (") + std::strerror(errno) + ")";
+  if (!why.empty()) {
+    std::fprintf(stderr, "tilerast: error: --dump-last-frame %s %s\n", path.c_str(), why.c_str());
     return false;
   }
   return true;

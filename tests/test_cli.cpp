@@ -462,6 +462,9 @@ TEST(Cli, ModelPathsAreRelativeToTheWorkingDirectory) {
   EXPECT_EQ(asset.code, 0) << asset.out;
   const Result missing = run("render --model sub/../nothing.obj --size 32x32 --out x.png", in_dir);
   expect_error(missing, fs::path(dir.file("nothing.obj")).lexically_normal().string() + ": file not found");
+  // ... and the assets directory it was not in either.
+  const Result nowhere = run("render --model nothing.obj --size 32x32 --out x.png", in_dir + " TILERAST_ASSETS=/no/assets");
+  expect_error(nowhere, "nothing.obj: file not found (nor in the assets directory, /no/assets)");
 }
 
 // The demo's default models are the assets directory's own: a cow.obj in the working directory had

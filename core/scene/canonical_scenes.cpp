@@ -124,7 +124,18 @@ const Model& SceneBuilder::model_file(const std::string& path) {
     }
     it = file_keys_.emplace(path, std::move(key)).first;
   }
-  return model(it->second);
+  try {
+    return model(it->second);
+  } catch (const std::runtime_error& e) {
+    // A relative name found in neither place: the error names the assets directory too (it had
+    // named only the working directory's file, whatever TILERAST_ASSETS said).
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const bool relative = !path.empty() && path[0] != '/';
+    if (relative && !fs::exists(path, ec) && !fs::exists(asset_dir_ + "/" + path, ec))
+      throw std::runtime_error(std::string(e.what()) + " (nor in the assets directory, " + asset_dir_ + ")");
+    throw;
+  }
 }
 
 Scene SceneBuilder::build_model(const std::string& path, int frame, int width, int height, Projection projection,
