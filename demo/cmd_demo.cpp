@@ -595,7 +595,10 @@ void Demo::wait_for_answers() {
   const auto give_up = Clock::now() + (flow_.answering() ? flow_.stall_limit() : std::chrono::milliseconds(200));
   while (flow_.unanswered() > 0 && Clock::now() < give_up) {
     pollfd pfd{in_fd_, POLLIN, 0};
-    if (::poll(&pfd, 1, 20) > 0 && (pfd.revents & (POLLHUP | POLLERR | POLLNVAL)) && !(pfd.revents & POLLIN)) break;
+    // A terminal hung up (the ssh link gone) answers nothing more, and its input polls readable
+    // at once, at end of file: waiting on had spun a core for the whole limit (up to 8 s, over a
+    // slow ssh link closed after SIGHUP).
+    if (::poll(&pfd, 1, 20) > 0 && (pfd.revents & (POLLHUP | POLLERR | POLLNVAL))) break;
     for (const InputEvent& e : term_->poll_input())
       if (e.key == Key::StatusReport) answer_read();
   }

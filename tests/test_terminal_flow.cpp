@@ -2,7 +2,9 @@
 // status requests that end them, on made-up clocks.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
+#include <deque>
 
 #include "present/terminal_flow.h"
 
@@ -11,6 +13,40 @@ namespace {
 
 using namespace std::chrono_literals;
 using Clock = TerminalFlow::Clock;
+
+// A link that carries one frame at a time, `per_frame` each, `latency` each way, and a demo that
+// has a frame ready every `period` (every 1 ms when zero) and sends it when the flow allows: how
+// many frames were unanswered at most, how long it took to get there, and how many went.
+struct LinkRun {
+  int most_unanswered = 0, frames = 0;
+  Clock::duration ramp_time{};
+};
+LinkRun run_link(Clock::duration per_frame, Clock::duration latency, Clock::duration period, Clock::duration length) {
+  TerminalFlow f;
+  LinkRun run;
+  std::deque<Clock::time_point> answers;  // when each frame's answer comes back, in order
+  Clock::time_point link_free{};
+  const Clock::duration tick = 100us, every = period > Clock::duration::zero() ? period : Clock::duration(1ms);
+  Clock::time_point next_frame{};
+  for (Clock::time_point t{}; t < Clock::time_point{} + length; t += tick) {
+    while (!answers.empty() && answers.front() <= t) {
+      f.answered(answers.front());
+      answers.pop_front();
+    }
+    if (t < next_frame || !f.may_send(t, period)) continue;
+    next_frame = t + every;
+    f.sent(t);
+    ++run.frames;
+    const Clock::time_point arrived = std::max(t + latency, link_free) + per_frame;
+    link_free = arrived;
+    answers.push_back(arrived + latency);
+    if (f.unanswered() > run.most_unanswered) {
+      run.most_unanswered = f.unanswered();
+      run.ramp_time = t - Clock::time_point{};
+    }
+  }
+  return run;
+}
 
 // Before the first answer two frames go, then wait for it: kFirstAnswerWait at most, after which
 // nothing is held back for a terminal that does not answer.
@@ -91,20 +127,30 @@ TEST(TerminalFlow, AllowsTwoFramesPlusTheRoundTripsWorth) {
     EXPECT_EQ(f.min_round_trip(), 5ms);  // the queued frame's long wait does not raise it
   }
   {
-    TerminalFlow f;  // round trip 100 ms at 60 fps: 2 + 6 frames may be on their way
-    f.sent(t0);
-    f.answered(t0 + 100ms);
-    int sent = 0;
-    for (Clock::time_point t = t0 + 100ms; f.may_send(t, 16ms) && sent < 20; t += 16ms, ++sent) f.sent(t);
-    EXPECT_EQ(sent, 8);
-    // Uncapped (period 0) counts frames as 1 ms apart: 2 + 20 for a 20 ms round trip.
-    TerminalFlow g;
-    g.sent(t0);
-    g.answered(t0 + 20ms);
-    sent = 0;
-    while (g.may_send(t0 + 20ms, Clock::duration::zero()) && sent < 100) g.sent(t0 + 20ms), ++sent;
-    EXPECT_EQ(sent, 22);
+    // Round trip 100 ms at 60 fps: up to 2 + 6 frames may be on their way once the ramp (one more
+    // an answer) is there, which takes under half a second; the 60 frames a second all go (about
+    // 100 / 16 are on their way).
+    const LinkRun run = run_link(Clock::duration(100us), 50ms, 16ms, 3s);
+    EXPECT_GE(run.most_unanswered, 6);
+    EXPECT_LE(run.most_unanswered, 8);
+    EXPECT_LT(run.ramp_time, 600ms);
+    EXPECT_GE(run.frames, 3000 / 16 - 10);
+    // Uncapped (period 0) counts frames as 1 ms apart: up to 2 + 20 for a 20 ms round trip.
+    const LinkRun uncapped = run_link(Clock::duration(100us), 10ms, Clock::duration::zero(), 1s);
+    EXPECT_GE(uncapped.most_unanswered, 20);
+    EXPECT_LE(uncapped.most_unanswered, 22);
+    EXPECT_GE(uncapped.frames, 780);  // (about 850 without the ramp in this model, 813 with it)
   }
+}
+
+// The first answer is no measure of a slow link: its round trip carried the first frame, the
+// whole screen. At 200 kbit/s (0.6 s a frame) it had let 2 + 0.6 s / 16 ms = 38 frames go at once,
+// 15 s of them queued; now no more than three are on their way at any time, and each answer lets
+// one more go.
+TEST(TerminalFlow, TheFirstAnswerDoesNotLetABacklogThrough) {
+  const LinkRun run = run_link(600ms, 10ms, 16ms, 10s);
+  EXPECT_LE(run.most_unanswered, 3);
+  EXPECT_GE(run.frames, 15);  // the link kept busy: 10 s / 0.6 s, less the first answer's wait
 }
 
 // A terminal that stops answering holds frames back for kStall at the most, then they are written
@@ -136,9 +182,9 @@ TEST(TerminalFlow, TheStallLimitGrowsWithTheRoundTrip) {
   f.answered(t0 + 2s);
   EXPECT_EQ(f.last_round_trip(), 2s);
   EXPECT_EQ(f.stall_limit(), 8s);
-  int sent = 0;  // (at 1 fps: 2 + 2 frames on their way)
+  int sent = 0;  // (at 1 fps 2 + 2 frames may be on their way, but after one answer the ramp allows 2)
   while (f.may_send(t0 + 2s, 1s) && sent < 10) f.sent(t0 + 2s), ++sent;
-  EXPECT_EQ(sent, 4);
+  EXPECT_EQ(sent, 2);
   EXPECT_FALSE(f.may_send(t0 + 2s + 8s - 1ms, 1s));
   EXPECT_TRUE(f.may_send(t0 + 2s + 8s, 1s));
   // Capped: a terminal that took a minute once is written off after kMaxStall.

@@ -8,9 +8,12 @@
 // exit status is what README "Terminal" promises. Everything the pane received is logged with
 // pipe-pane, to tell whether the alternate screen was ever entered and that nothing was drawn
 // after it was left. q, SIGTERM and SIGINT are covered by test_demo_tmux.cpp.
+#include <poll.h>
+#include <pty.h>
 #include <signal.h>
 #include <sys/stat.h>
 #include <sys/types.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -321,6 +324,52 @@ TEST_F(TerminalRestore, NoColorIsRefusedWithoutTouchingTheTerminal) {
   EXPECT_EQ(e.rfind("tilerast: error: NO_COLOR is set", 0), 0u) << e;
   expect_restored();
   EXPECT_EQ(last_alternate_switch(), "none");
+}
+
+// A terminal that hangs up (the ssh link gone) with frames unanswered: the demo ends at once. Its
+// wait for the answers had polled the hung-up input, readable at end of file, and spun a core until
+// the stall limit (a second here, up to 8 s over a slow link). The demo runs on a pty of its own as
+// its controlling terminal; the "terminal" answers the first status request, reads nothing more,
+// and closes its end, which hangs the pty up (SIGHUP).
+TEST(TerminalHangup, EndsAtOnceWithFramesUnanswered) {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "timed against a one-second limit, too tight under the sanitizers";
+#else
+  int master = -1;
+  const pid_t pid = ::forkpty(&master, nullptr, nullptr, nullptr);
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::setenv("LC_ALL", "C.UTF-8", 1);
+    ::setenv("TERM", "xterm-256color", 1);
+    ::unsetenv("NO_COLOR");
+    const char* bin = TILERAST_BINARY;
+    ::execl(bin, bin, "demo", "--fps", "30", "--size", "120x80", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  std::string out;
+  bool answered = false;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (!answered && std::chrono::steady_clock::now() < give_up) {
+    pollfd pfd{master, POLLIN, 0};
+    if (::poll(&pfd, 1, 50) <= 0) continue;
+    char buf[65536];
+    const ssize_t n = ::read(master, buf, sizeof buf);
+    if (n <= 0) break;
+    out.append(buf, std::size_t(n));
+    if (out.find("\x1b[5n") != std::string::npos) answered = ::write(master, "\x1b[0n", 4) == 4;
+  }
+  ASSERT_TRUE(answered);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // frames go on, unread, unanswered
+  const auto hung_up = std::chrono::steady_clock::now();
+  ::close(master);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  const auto took = std::chrono::steady_clock::now() - hung_up;
+  EXPECT_LT(took, std::chrono::milliseconds(600));
+  // Ended by the hangup (129), or by the write that met it first (1).
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_TRUE(WEXITSTATUS(status) == 128 + SIGHUP || WEXITSTATUS(status) == 1) << WEXITSTATUS(status);
+#endif
 }
 
 }  // namespace

@@ -32,6 +32,7 @@ void TerminalFlow::answered(Clock::time_point t) {
   min_round_trip_ = answering_ ? std::min(min_round_trip_, round_trip) : round_trip;
   last_round_trip_ = round_trip;
   answering_ = true;
+  if (answers_ < kCapacity) ++answers_;
   last_answer_ = t;
   first_ = (first_ + 1) % kCapacity;
   --count_;
@@ -52,7 +53,11 @@ bool TerminalFlow::may_send(Clock::time_point now, Clock::duration period) {
   // Frames are counted at the frame period, or at the time the link takes to carry one if that is
   // longer: on a slow link more frames on their way only queue.
   const Clock::duration step = std::max({period, link_time_, Clock::duration(std::chrono::milliseconds(1))});
-  const int64_t limit = 2 + min_round_trip_ / step;
+  // One more frame for each answer so far (two after the first): the first round trip carried
+  // the first frame, the whole screen, and is no measure of the link yet, nor is the link's time
+  // per frame known before a second answer. At 200 kbit/s the first answer came after 0.6 s, let
+  // 2 + 0.6 s / 16 ms = 38 frames go at once, and they queued 15 s deep (q took that long).
+  const int64_t limit = std::min<int64_t>(2 + min_round_trip_ / step, 1 + answers_);
   if (count_ < limit) return true;
   // Frames are waiting: write them off if the terminal has gone quiet for the stall limit since it
   // last answered (or since the oldest of them went, if that is later).

@@ -8,7 +8,8 @@
 //     2 + (the shortest round trip seen) / (the frame period)
 // are unanswered (or, where the link takes longer than a period to carry a frame, that time in
 // place of the period): enough to keep the link busy at the frame rate when it can carry it, and
-// no more than a frame or two queued when it cannot. Until the terminal first answers, two frames
+// no more than a frame or two queued when it cannot. That number is reached one frame an answer
+// (as TCP's slow start: it doubles every round trip), from two after the first answer. Until the terminal first answers, two frames
 // go and then wait for it, kFirstAnswerWait at most; one that has not answered by then (it never
 // does) has nothing held back. If answers stop (none for stall_limit() with frames
 // waiting), the unanswered frames are written off so that the picture keeps moving. The limit is
@@ -57,6 +58,7 @@ class TerminalFlow {
   Clock::time_point sent_at_[kCapacity];
   int first_ = 0, count_ = 0;  // the unanswered requests, oldest first, in a ring
   bool answering_ = false;
+  int answers_ = 0;  // answers so far (up to kCapacity): the ramp of the limit
   bool silent_ = false;  // no answer within kFirstAnswerWait: nothing held back
   Clock::duration min_round_trip_{}, last_round_trip_{};
   Clock::duration link_time_{};  // what the link takes to carry a frame, from queued frames' answers
