@@ -49,8 +49,12 @@ const std::string& default_asset_dir() {
   static const std::string dir = [] {
     namespace fs = std::filesystem;
     const char* env = std::getenv("TILERAST_ASSETS");
-    if (env && *env) return std::string(env);
     std::error_code ec;
+    if (env && *env) {  // made absolute, so that every message names the same path
+      fs::path absolute = fs::absolute(env, ec).lexically_normal();
+      if (!absolute.has_filename() && absolute != absolute.root_path()) absolute = absolute.parent_path();  // "dir/"
+      return ec ? std::string(env) : absolute.string();
+    }
     const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
     if (!ec) {
       const fs::path installed = exe.parent_path().parent_path() / "share" / "tilerast" / "assets";
