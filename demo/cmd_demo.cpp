@@ -18,8 +18,8 @@
 #include <mutex>
 #include <optional>
 #include <stdexcept>
-#include <system_error>
 #include <string>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -113,8 +113,6 @@ ColorMode auto_color_mode(const TerminalEnv& env) {
   return ColorMode::Palette256;
 }
 
-// For the terminal-restore tests: TILERAST_TEST_THROW_AT_FRAME=N throws from the frame loop at
-// frame N, TILERAST_TEST_ABORT_AT_FRAME=N aborts there as a failed debug assertion would.
 // The frame number a variable names, -1 for none, or for what is no whole number ("abc" had been
 // frame 0).
 long long frame_from_env(const char* name) {
@@ -126,6 +124,8 @@ long long frame_from_env(const char* name) {
   return *end == '\0' && errno == 0 && n >= 0 ? n : -1;
 }
 
+// For the terminal-restore tests: TILERAST_TEST_THROW_AT_FRAME=N throws from the frame loop at
+// frame N, TILERAST_TEST_ABORT_AT_FRAME=N aborts there as a failed debug assertion would.
 void test_failure_hook(long long frame) {
   static const long long throw_at = [] {
     return frame_from_env("TILERAST_TEST_THROW_AT_FRAME");

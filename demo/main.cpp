@@ -25,7 +25,7 @@ namespace {
       if (std::exception_ptr e = std::current_exception()) std::rethrow_exception(e);
       std::fprintf(stderr, "tilerast: error: terminated\n");
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "tilerast: error: %s\n", e.what());
+      std::fprintf(stderr, "tilerast: error: %s\n", tr::cli::error_text(e).c_str());
     } catch (...) {
       std::fprintf(stderr, "tilerast: error: an exception of unknown type\n");
     }
