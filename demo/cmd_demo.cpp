@@ -676,9 +676,11 @@ bool Demo::prepare() {
   if (o_.glyph == "auto") {
     const LocaleCharset charset = detect_locale_charset();
     glyph_ = charset.utf8 ? Glyph::HalfBlock : Glyph::Space;
-    if (!charset.utf8)
-      std::fprintf(stderr, "tilerast: warning: the locale is not UTF-8 (%s=%s), so the demo draws spaces, one pixel a cell (--glyph halfblock: half blocks anyway)\n",
-                   charset.variable.c_str(), charset.value.empty() ? "\"\"" : charset.value.c_str());
+    if (!charset.utf8) {
+      const std::string which = charset.value.empty() ? "none of LC_ALL, LC_CTYPE and LANG is set" : charset.variable + "=" + charset.value;
+      std::fprintf(stderr, "tilerast: warning: the locale is not UTF-8 (%s), so the demo draws spaces, one pixel a cell (--glyph halfblock: half blocks anyway)\n",
+                   which.c_str());
+    }
   } else {
     glyph_ = o_.glyph == "space" ? Glyph::Space : Glyph::HalfBlock;
   }
@@ -842,8 +844,8 @@ Command add_demo_command(CLI::App& app) {
                                              "n/p model, m shading and wireframe, o projection, b backend, t threads, "
                                              "h HUD, space pause, Ctrl-L redraw, q or Esc quit; mouse: drag orbits, "
                                              "wheel zooms)");
-  cmd->add_option("models", o->models, "OBJ files to show (default: the five models of the assets directory: spot, cow, bunny, suzanne, teapot)");
-  cmd->add_option("--fps", o->fps, "Frame rate cap (0 = as fast as the terminal takes frames)")->transform(whole_number_in(0, 1000));
+  cmd->add_option("models", o->models, "OBJ files to show (default: the five models of the assets directory: spot/spot.obj, cow.obj, stanford-bunny.obj, suzanne.obj, teapot.obj)");
+  cmd->add_option("--fps", o->fps, "Frame rate cap (default 60; 0 = as fast as the terminal takes frames)")->transform(whole_number_in(0, 1000));
   CLI::Option* frames =
       cmd->add_option("--frames", o->frames, "Quit after N frames and print statistics to stderr")->transform(whole_number_in(1, 100000000));
   cmd->add_option("--hud", o->hud, "Status line on the top row: on or off")->check(CLI::IsMember({"on", "off"}));
@@ -860,6 +862,8 @@ Command add_demo_command(CLI::App& app) {
   cmd->add_option("--distance", o->distance, "The camera's distance at the start (default 2.5; + and - zoom from there)")
       ->transform(decimal_in(0.6, 20.0));  // (kMinDistance and kMaxDistance as written: 0.6f is above 0.6)
   o->common.add_to(*cmd);
+  // (The demo's statistics are the run's: no stage times, which change frame to frame.)
+  cmd->get_option("--verbose")->description("Print the run's statistics at the end, as --frames N does");
   return [o] { return Demo(*o).run(); };
 }
 

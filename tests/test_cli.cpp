@@ -558,7 +558,7 @@ TEST(Cli, DemoDrawsSpacesWithoutAUtf8Locale) {
   EXPECT_NE(c.out.find(warning + " (LANG=C)"), std::string::npos) << c.out;
   EXPECT_EQ(c.out.find(half_block), std::string::npos);
   const Result unset = demo("", "");
-  EXPECT_NE(unset.out.find(warning + " (LANG=\"\")"), std::string::npos) << unset.out;
+  EXPECT_NE(unset.out.find(warning + " (none of LC_ALL, LC_CTYPE and LANG is set)"), std::string::npos) << unset.out;
   const Result forced = demo("LANG=C", " --glyph halfblock");
   EXPECT_EQ(forced.out.find(warning), std::string::npos) << forced.out;
   EXPECT_NE(forced.out.find(half_block), std::string::npos);
