@@ -1096,7 +1096,8 @@ TEST(Terminal, SuspendReadsTheAnswersStillOnTheirWay) {
 TEST(Terminal, SuspendLeavesWhatIsTypedAfterItForTheShell) {
   Pty pty;
   ASSERT_GE(pty.slave, 0);
-  ASSERT_EQ(::write(pty.master, "\x1b[A", 3), 3);  // an arrow for the demo, not read before the stop
+  int ready[2];
+  ASSERT_EQ(::pipe(ready), 0);
   const pid_t pid = ::fork();
   if (pid == 0) {
     {
@@ -1106,10 +1107,18 @@ TEST(Terminal, SuspendLeavesWhatIsTypedAfterItForTheShell) {
       Terminal::note_status_answer_read();
       Terminal::note_status_request_sent();
       Terminal::note_status_request_written();
+      (void)!::write(ready[1], "r", 1);  // in raw mode (which flushed the input)
+      pollfd pfd{pty.slave, POLLIN, 0};
+      ::poll(&pfd, 1, 5000);  // the arrow is queued, not read: then Ctrl-Z
       ::raise(SIGTSTP);
     }
     ::_exit(0);
   }
+  char r = 0;
+  ASSERT_EQ(::read(ready[0], &r, 1), 1);
+  ::close(ready[0]);
+  ::close(ready[1]);
+  ASSERT_EQ(::write(pty.master, "\x1b[A", 3), 3);  // an arrow for the demo, typed before the stop
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   // The answer, and straight after it the shell's command, in one write.
   ASSERT_EQ(::write(pty.master, "\x1b[0nls\r", 7), 7);
@@ -1127,6 +1136,49 @@ TEST(Terminal, SuspendLeavesWhatIsTypedAfterItForTheShell) {
     left.append(buf, std::size_t(n));
   }
   EXPECT_EQ(left, "ls\r");
+  ::kill(pid, SIGCONT);
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+}
+
+// Keys queued when Ctrl-Z comes were typed for the demo: the stop reads them, even with no
+// answer to wait for, so that they do not reach the shell (held arrows would page through its
+// history). What is typed after the stop is the shell's.
+TEST(Terminal, SuspendKeepsTheDemosKeysFromTheShell) {
+  Pty pty;
+  ASSERT_GE(pty.slave, 0);
+  int ready[2];
+  ASSERT_EQ(::pipe(ready), 0);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    {
+      Terminal term({.in_fd = pty.slave, .out_fd = pty.slave});
+      (void)!::write(ready[1], "r", 1);
+      pollfd pfd{pty.slave, POLLIN, 0};
+      ::poll(&pfd, 1, 5000);
+      ::raise(SIGTSTP);
+    }
+    ::_exit(0);
+  }
+  char r = 0;
+  ASSERT_EQ(::read(ready[0], &r, 1), 1);
+  ::close(ready[0]);
+  ::close(ready[1]);
+  ASSERT_EQ(::write(pty.master, "\x1b[A\x1b[A", 6), 6);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, WUNTRACED), pid);
+  ASSERT_TRUE(WIFSTOPPED(status));
+  ASSERT_EQ(::write(pty.master, "ls\r", 3), 3);
+  std::string left;
+  for (;;) {
+    pollfd pfd{pty.slave, POLLIN, 0};
+    if (::poll(&pfd, 1, 100) <= 0) break;
+    char buf[64];
+    const ssize_t n = ::read(pty.slave, buf, sizeof buf);
+    if (n <= 0) break;
+    left.append(buf, std::size_t(n));
+  }
+  EXPECT_EQ(left, "ls\n");  // (canonical again: the tty maps the CR)
   ::kill(pid, SIGCONT);
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
   ASSERT_TRUE(WIFEXITED(status));
