@@ -678,7 +678,7 @@ bool Demo::prepare() {
     glyph_ = charset.utf8 ? Glyph::HalfBlock : Glyph::Space;
     if (!charset.utf8) {
       const std::string which = charset.value.empty() ? "none of LC_ALL, LC_CTYPE and LANG is set" : charset.variable + "=" + charset.value;
-      std::fprintf(stderr, "tilerast: warning: the locale is not UTF-8 (%s), so the demo draws spaces, one pixel a cell (--glyph halfblock: half blocks anyway)\n",
+      std::fprintf(stderr, "tilerast: warning: the locale is not UTF-8 (%s): spaces, one pixel a cell (--glyph halfblock for half blocks)\n",
                    which.c_str());
     }
   } else {
