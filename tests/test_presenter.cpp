@@ -1089,15 +1089,13 @@ TEST(Terminal, SuspendReadsTheAnswersStillOnTheirWay) {
   ASSERT_TRUE(WIFEXITED(status));
 }
 
-// What is typed once Ctrl-Z's answers are in is the shell's: the stop reads what was queued before
-// it (keys for the demo) and then no more than the answers it waits for, and gives the terminal
-// back without flushing the input. (It had read in blocks and flushed: the first keys of a command
-// typed 50 ms after Ctrl-Z were lost in 1 of 10 stops.)
-TEST(Terminal, SuspendLeavesWhatIsTypedAfterItForTheShell) {
-  Pty pty;
-  ASSERT_GE(pty.slave, 0);
+// Forks a process that takes the pty's slave as its Terminal with `unanswered` status requests
+// written and not answered (after one that was, so that it waits for them), tells the parent once
+// it is in raw mode (entering it flushed the input), and stops itself (SIGTSTP, as Ctrl-Z would)
+// as soon as input is queued; continued, it exits. Returns once the process is ready.
+pid_t fork_suspending_terminal(Pty& pty, int unanswered) {
   int ready[2];
-  ASSERT_EQ(::pipe(ready), 0);
+  if (::pipe(ready) != 0) return -1;
   const pid_t pid = ::fork();
   if (pid == 0) {
     {
@@ -1105,27 +1103,26 @@ TEST(Terminal, SuspendLeavesWhatIsTypedAfterItForTheShell) {
       Terminal::note_status_request_sent();
       Terminal::note_status_request_written();
       Terminal::note_status_answer_read();
-      Terminal::note_status_request_sent();
-      Terminal::note_status_request_written();
-      (void)!::write(ready[1], "r", 1);  // in raw mode (which flushed the input)
+      for (int i = 0; i < unanswered; ++i) {
+        Terminal::note_status_request_sent();
+        Terminal::note_status_request_written();
+      }
+      (void)!::write(ready[1], "r", 1);
       pollfd pfd{pty.slave, POLLIN, 0};
-      ::poll(&pfd, 1, 5000);  // the arrow is queued, not read: then Ctrl-Z
+      ::poll(&pfd, 1, 5000);
       ::raise(SIGTSTP);
     }
     ::_exit(0);
   }
   char r = 0;
-  ASSERT_EQ(::read(ready[0], &r, 1), 1);
+  if (pid < 0 || ::read(ready[0], &r, 1) != 1) r = 0;
   ::close(ready[0]);
   ::close(ready[1]);
-  ASSERT_EQ(::write(pty.master, "\x1b[A", 3), 3);  // an arrow for the demo, typed before the stop
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  // The answer, and straight after it the shell's command, in one write.
-  ASSERT_EQ(::write(pty.master, "\x1b[0nls\r", 7), 7);
-  int status = 0;
-  ASSERT_EQ(::waitpid(pid, &status, WUNTRACED), pid);
-  ASSERT_TRUE(WIFSTOPPED(status));
-  EXPECT_TRUE(pty.canonical());
+  return r == 'r' ? pid : -1;
+}
+
+// The input left on the pty's slave for whoever reads it next (the shell, after a stop).
+std::string input_left(const Pty& pty) {
   std::string left;
   for (;;) {
     pollfd pfd{pty.slave, POLLIN, 0};
@@ -1135,7 +1132,27 @@ TEST(Terminal, SuspendLeavesWhatIsTypedAfterItForTheShell) {
     if (n <= 0) break;
     left.append(buf, std::size_t(n));
   }
-  EXPECT_EQ(left, "ls\r");
+  return left;
+}
+
+// What is typed once Ctrl-Z's answers are in is the shell's: the stop reads what was queued before
+// it (keys for the demo) and then no more than the answers it waits for, and gives the terminal
+// back without flushing the input. (It had read in blocks and flushed: the first keys of a command
+// typed 50 ms after Ctrl-Z were lost in 1 of 10 stops.)
+TEST(Terminal, SuspendLeavesWhatIsTypedAfterItForTheShell) {
+  Pty pty;
+  ASSERT_GE(pty.slave, 0);
+  const pid_t pid = fork_suspending_terminal(pty, 1);
+  ASSERT_GT(pid, 0);
+  ASSERT_EQ(::write(pty.master, "\x1b[A", 3), 3);  // an arrow for the demo, typed before the stop
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  // The answer, and straight after it the shell's command, in one write.
+  ASSERT_EQ(::write(pty.master, "\x1b[0nls\r", 7), 7);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, WUNTRACED), pid);
+  ASSERT_TRUE(WIFSTOPPED(status));
+  EXPECT_TRUE(pty.canonical());
+  EXPECT_EQ(input_left(pty), "ls\r");
   ::kill(pid, SIGCONT);
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
   ASSERT_TRUE(WIFEXITED(status));
@@ -1147,38 +1164,14 @@ TEST(Terminal, SuspendLeavesWhatIsTypedAfterItForTheShell) {
 TEST(Terminal, SuspendKeepsTheDemosKeysFromTheShell) {
   Pty pty;
   ASSERT_GE(pty.slave, 0);
-  int ready[2];
-  ASSERT_EQ(::pipe(ready), 0);
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    {
-      Terminal term({.in_fd = pty.slave, .out_fd = pty.slave});
-      (void)!::write(ready[1], "r", 1);
-      pollfd pfd{pty.slave, POLLIN, 0};
-      ::poll(&pfd, 1, 5000);
-      ::raise(SIGTSTP);
-    }
-    ::_exit(0);
-  }
-  char r = 0;
-  ASSERT_EQ(::read(ready[0], &r, 1), 1);
-  ::close(ready[0]);
-  ::close(ready[1]);
+  const pid_t pid = fork_suspending_terminal(pty, 0);
+  ASSERT_GT(pid, 0);
   ASSERT_EQ(::write(pty.master, "\x1b[A\x1b[A", 6), 6);
   int status = 0;
   ASSERT_EQ(::waitpid(pid, &status, WUNTRACED), pid);
   ASSERT_TRUE(WIFSTOPPED(status));
   ASSERT_EQ(::write(pty.master, "ls\r", 3), 3);
-  std::string left;
-  for (;;) {
-    pollfd pfd{pty.slave, POLLIN, 0};
-    if (::poll(&pfd, 1, 100) <= 0) break;
-    char buf[64];
-    const ssize_t n = ::read(pty.slave, buf, sizeof buf);
-    if (n <= 0) break;
-    left.append(buf, std::size_t(n));
-  }
-  EXPECT_EQ(left, "ls\n");  // (canonical again: the tty maps the CR)
+  EXPECT_EQ(input_left(pty), "ls\n");  // (canonical again: the tty maps the CR)
   ::kill(pid, SIGCONT);
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
   ASSERT_TRUE(WIFEXITED(status));
