@@ -203,7 +203,7 @@ class Demo {
   ImageView on_screen(const ImageView& view) const;
   std::optional<TerminalSize> update_screen_size();
   void hold_last_frame();
-  void wait_for_answers();  // before the terminal is given back: the answers still on their way
+  void give_terminal_back();  // at the end: the answers still on their way read, the type-ahead kept
   // The status requests and their answers, counted for the flow control and for Ctrl-Z.
   void request_sent(Clock::time_point t) {
     flow_.sent(t);
@@ -583,25 +583,17 @@ void Demo::hold_last_frame() {
   }
 }
 
-// Answers that arrived after the terminal was given back would be typed into the shell (as "^[[0n"),
-// so the demo waits for those still on their way, up to the flow's stall limit (also after SIGINT or SIGTERM:
-// Ctrl-C is a usual way to quit; after SIGHUP the terminal is gone and the poll says so). A
-// terminal that has not answered yet (the demo quit within its first frames, or it never answers)
-// is given 200 ms.
-void Demo::wait_for_answers() {
+// Gives the terminal back (Terminal::give_back): answers that arrived after it would be typed into
+// the shell (as "^[[0n"), so those still on their way are read first, up to the flow's stall limit
+// (also after SIGINT or SIGTERM: Ctrl-C is a usual way to quit; after SIGHUP the terminal is gone
+// and the read says so). What is typed after the end is left for the shell. A terminal that has not
+// answered yet (the demo quit within its first frames, or it never answers) is given 200 ms.
+void Demo::give_terminal_back() {
   if (!term_) return;
   // (On a slow link the answers take as long as its round trips: the flow's stall limit, a second
   // or four round trips, up to 8 s. Waiting a second had left them typed into the shell.)
-  const auto give_up = Clock::now() + (flow_.answering() ? flow_.stall_limit() : std::chrono::milliseconds(200));
-  while (flow_.unanswered() > 0 && Clock::now() < give_up) {
-    pollfd pfd{in_fd_, POLLIN, 0};
-    // A terminal hung up (the ssh link gone) answers nothing more, and its input polls readable
-    // at once, at end of file: waiting on had spun a core for the whole limit (up to 8 s, over a
-    // slow ssh link closed after SIGHUP).
-    if (::poll(&pfd, 1, 20) > 0 && (pfd.revents & (POLLHUP | POLLERR | POLLNVAL))) break;
-    for (const InputEvent& e : term_->poll_input())
-      if (e.key == Key::StatusReport) answer_read();
-  }
+  const auto wait = flow_.answering() ? flow_.stall_limit() : std::chrono::milliseconds(200);
+  term_->give_back(std::chrono::duration_cast<std::chrono::milliseconds>(wait));
 }
 
 void Demo::print_statistics(double seconds) const {
@@ -820,9 +812,8 @@ int Demo::shut_down(const std::string& error, double loop_seconds) {
   // it goes now, 200 ms at most, or its answer is not waited for.
   if (term_ && presenter_->has_pending() && !presenter_->flush(kOutFd, 200)) request_withdrawn();
   if (term_) requests_written();
-  wait_for_answers();
-  const int signalled = quit_signalled() ? term_->quit_signal() : 0;
-  if (term_) term_->restore();
+  give_terminal_back();
+  const int signalled = quit_signalled() ? term_->quit_signal() : 0;  // (one that came meanwhile too)
   if (!error.empty() || !output_error_.empty()) {
     std::fprintf(stderr, "tilerast: error: %s\n", error.empty() ? output_error_.c_str() : error.c_str());
     status = 1;

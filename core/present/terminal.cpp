@@ -310,15 +310,18 @@ void put_gate(int previous) {
 }
 
 // `when` TCSAFLUSH drops the input not read yet (keys and mouse reports meant for the demo, which
-// would otherwise be typed into the shell); the stop passes TCSADRAIN, having read what was meant
-// for the demo itself (drain_answers).
+// would otherwise be typed into the shell); the stop and Terminal::give_back pass TCSADRAIN,
+// having read what was meant for the demo itself (drain_answers).
 void restore_now(int when = TCSAFLUSH) {
   write_all(g_state.out_fd, g_state.restore, g_state.restore_len);
   if (g_state.have_termios) ::tcsetattr(g_state.in_fd, when, &g_state.saved);
 }
 
+// Raw mode without flushing the input: what was typed while the program started (or, after a
+// stop, between fg and the continue) is for it. (TCSAFLUSH had dropped it: over a slow ssh link,
+// a q pressed in the first second was lost.)
 void enter_now() {
-  if (g_state.have_termios) ::tcsetattr(g_state.in_fd, TCSAFLUSH, &g_state.raw);
+  if (g_state.have_termios) ::tcsetattr(g_state.in_fd, TCSADRAIN, &g_state.raw);
   write_all(g_state.out_fd, g_state.enter, g_state.enter_len);
 }
 
@@ -346,32 +349,33 @@ void count_answer() {
 }
 
 // Reads input, and drops it, until the status requests written and still unanswered have their
-// answers (for answer_wait_ms at most, a second unless told otherwise; 200 ms for a terminal that
-// has not answered any yet, which may never): answers that came after the terminal is given back
-// would be typed into the shell. The input is raw and unechoed until then. What was queued when the
-// stop came is read too (typed for the demo: the tty raises SIGTSTP as the Ctrl-Z comes in), but
-// after that no more at a time than the answers owed, so what is typed for the shell once the last
-// answer is in stays queued for it (the stop gives the terminal back with TCSADRAIN). Of a command
-// typed 50 ms after Ctrl-Z, the first keys had been lost in 1 of 10 stops. ioctl, poll, read and
-// clock_gettime are async-signal-safe (ioctl as the system call it is here).
-void drain_answers() {
-  static constexpr char kAnswer[] = "\x1b[0n";
-  constexpr int kAnswerBytes = 4;
-  const int64_t give_up = monotonic_ns() + (g_state.answering ? g_state.answer_wait_ms.load() : 200) * 1000000LL;
-  int matched = 0;  // bytes of kAnswer read so far
-  int typed_before = 0;  // bytes queued when the stop came
-  if (::ioctl(g_state.in_fd, FIONREAD, &typed_before) < 0) typed_before = 0;
+// answers, or until `give_up` (monotonic_ns): answers that came after the terminal is given back
+// would be typed into the shell. The input is raw and unechoed until then. With `read_queued`, what
+// was queued when it was called is read too (for a stop: keys typed for the demo, as the tty raises
+// SIGTSTP as the Ctrl-Z comes in). After that it reads no more at a time than the answers owed, so
+// what is typed for the shell once the last answer is in stays queued for it (the caller gives the
+// terminal back with TCSADRAIN). Of a command typed 50 ms after Ctrl-Z, the first keys had been
+// lost in 1 of 10 stops. Returns whether every answer came. `matched` bytes of an answer's start
+// were read already. ioctl, poll, read and clock_gettime are async-signal-safe (ioctl as the
+// system call it is here).
+constexpr std::string_view kAnswer = "\x1b[0n";
+constexpr int kAnswerBytes = 4;
+
+bool drain_answers(int64_t give_up, bool read_queued, int matched = 0) {
+  // (matched: bytes of kAnswer read so far)
+  int typed_before = 0;  // bytes queued when the drain began
+  if (read_queued && ::ioctl(g_state.in_fd, FIONREAD, &typed_before) < 0) typed_before = 0;
   char buf[256];
   for (;;) {
     const int owed = (g_state.unanswered.load() - g_state.unwritten.load()) * kAnswerBytes - matched;
     const int want = std::min(static_cast<int>(sizeof buf), std::max(typed_before, owed));
-    if (want <= 0) break;
+    if (want <= 0) return owed <= 0;
     const int64_t left_ms = (give_up - monotonic_ns()) / 1000000;
     if (left_ms <= 0) break;
     pollfd pfd{g_state.in_fd, POLLIN, 0};
     const int r = ::poll(&pfd, 1, int(left_ms));
     if (r < 0 && errno == EINTR) continue;
-    if (r <= 0 || !(pfd.revents & POLLIN)) break;
+    if (r <= 0 || !(pfd.revents & POLLIN)) break;  // (a hangup: nothing more will come)
     const ssize_t n = ::read(g_state.in_fd, buf, static_cast<std::size_t>(want));
     if (n <= 0) {
       if (n < 0 && (errno == EINTR || errno == EAGAIN)) continue;
@@ -386,6 +390,7 @@ void drain_answers() {
       }
     }
   }
+  return (g_state.unanswered.load() - g_state.unwritten.load()) <= 0;
 }
 
 void on_stop_signal(int) {
@@ -394,7 +399,10 @@ void on_stop_signal(int) {
   g_state.stopping = 1;
   const bool active = g_state.active;
   if (active) {
-    drain_answers();
+    // (A second at most for a terminal that answers, the reader's round trips if it said; 200 ms
+    // for one that has not answered yet, which may never.)
+    const int wait_ms = g_state.answering ? g_state.answer_wait_ms.load() : 200;
+    drain_answers(monotonic_ns() + wait_ms * 1000000LL, true);
     restore_now(TCSADRAIN);
   }
   ::raise(SIGSTOP);  // SIGSTOP cannot be ignored, even in an orphaned process group
@@ -594,17 +602,61 @@ Terminal::Terminal(const Options& options) : options_(options) {
 
 Terminal::~Terminal() { restore(); }
 
-void Terminal::restore() {
+void Terminal::restore() { restore_with(TCSAFLUSH); }
+
+void Terminal::restore_with(int when) {
   if (!active_) return;
   active_ = false;
   const int previous = take_gate(current_tid());
-  if (g_state.active.exchange(0)) restore_now();
+  if (g_state.active.exchange(0)) restore_now(when);
   put_gate(previous);
   uninstall_handlers();
   if (g_have_alt_stack) {
     ::sigaltstack(&g_previous_alt_stack, nullptr);
     g_have_alt_stack = false;
   }
+}
+
+bool Terminal::give_back(std::chrono::milliseconds wait) {
+  if (!active_) return false;
+  const int64_t give_up = monotonic_ns() + std::max<int64_t>(0, wait.count()) * 1000000;
+  // An answer's start, read by the last poll_input and kept by its decoder, is counted.
+  const std::string_view carried = decoder_.carried();
+  const int matched = kAnswer.starts_with(carried) && carried.size() < kAnswer.size() ? int(carried.size()) : 0;
+  bool fenced = false;
+  const bool owed = g_state.unanswered.load() - g_state.unwritten.load() > 0;
+  if (owed && g_state.answering && g_state.have_termios) {
+    // The fence: mouse reports off, then one more status request. The terminal answers in order,
+    // so once its answer is read no mouse report nor answer can follow, and whatever comes after
+    // it was typed for the shell. Its answer comes straight after the last frame's. (With no
+    // answer owed there is no wait to shorten, and a fence would add a round trip to the end.)
+    std::string fence = options_.mouse ? "\x1b[?1006l\x1b[?1002l" : "";
+    fence += "\x1b[5n";
+    note_status_request_sent();
+    std::size_t done = 0;
+    while (done < fence.size()) {
+      const long w = terminal_write(options_.out_fd, fence.data() + done, fence.size() - done);
+      if (w > 0) {
+        done += std::size_t(w);
+        continue;
+      }
+      if (w < 0 && errno == EINTR) continue;
+      const int64_t left_ms = (give_up - monotonic_ns()) / 1000000;
+      pollfd pfd{options_.out_fd, POLLOUT, 0};
+      if (!(w < 0 && errno == EAGAIN) || left_ms <= 0 || ::poll(&pfd, 1, int(left_ms)) <= 0) break;
+    }
+    if (done == fence.size()) {
+      note_status_request_written();
+      fenced = drain_answers(give_up, false, matched);
+    } else {
+      // (Cut short, the request may or may not have gone: nothing after it can be trusted.)
+      note_status_request_withdrawn();
+    }
+  } else {
+    drain_answers(give_up, false, matched);
+  }
+  restore_with(fenced ? TCSADRAIN : TCSAFLUSH);
+  return fenced;
 }
 
 std::span<const InputEvent> Terminal::poll_input() {

@@ -12,6 +12,7 @@
 // so a vanished reader shows up as EPIPE from write().
 //
 // One Terminal may be active per process (the signal handlers share one static state).
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -88,6 +89,7 @@ class InputDecoder {
   int decode(const char* data, std::size_t n, InputEvent* out, int max);
   bool holds_escape() const;                    // the bytes kept are a lone ESC
   int finish_escape(InputEvent* out, int max);  // if so, emits it as Escape (returns 1) and forgets it
+  std::string_view carried() const { return {carry_, carry_len_}; }  // the bytes kept
 
  private:
   // Decodes one complete item at data[0..n); returns the bytes used, 0 if it is incomplete.
@@ -124,8 +126,18 @@ class Terminal {
   Terminal(const Terminal&) = delete;
   Terminal& operator=(const Terminal&) = delete;
 
-  // Gives the terminal back now (idempotent); later calls on this object do nothing.
+  // Gives the terminal back now (idempotent), dropping the input not read yet; later calls on
+  // this object do nothing.
   void restore();
+  // Gives the terminal back at the end of a run, once the answers still on their way are read
+  // (`wait` at most), leaving what is typed after them for the shell. If answers are owed by a
+  // terminal that has answered before, it writes a fence (mouse reports off, one more request),
+  // reads and drops the input up to the fence's answer, and gives the terminal back without
+  // flushing its input: any later byte was typed after the end. Otherwise, or without the fence's
+  // answer in time, it gives the terminal back as restore() does. Returns whether the fence's
+  // answer came (the input was kept). (restore() after the wait had also dropped what came in the
+  // same read as the last answer, and after it.)
+  bool give_back(std::chrono::milliseconds wait);
 
   static bool is_terminal(int fd);
   static std::optional<TerminalSize> size_of(int fd);
@@ -158,6 +170,8 @@ class Terminal {
   std::string_view restore_string() const { return restore_; }
 
  private:
+  void restore_with(int when);  // TCSAFLUSH or TCSADRAIN
+
   Options options_;
   std::string enter_, restore_;
   bool active_ = false;
