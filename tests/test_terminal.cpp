@@ -572,6 +572,13 @@ TEST(Terminal, KeysTypedBeforeItStartsAreRead) {
   EXPECT_EQ(ev[0].ch, 'q');
 }
 
+// The exit status of the child `pid` once it has ended; -1 if it did not exit (a signal ended it).
+int exit_code(pid_t pid) {
+  int status = 0;
+  if (::waitpid(pid, &status, 0) != pid || !WIFEXITED(status)) return -1;
+  return WEXITSTATUS(status);
+}
+
 // Reads what the Terminal on the pty's slave writes until `needle` has come (5 s at most).
 std::string read_master_until(Pty& pty, std::string_view needle) {
   std::string out;
@@ -642,10 +649,7 @@ TEST(Terminal, GiveBackLeavesWhatIsTypedAfterTheEndForTheShell) {
   // Two frames' answers, a drag and a key in flight, the fence's answer, then the shell's command.
   const std::string in = std::string("\x1b[0n\x1b[<32;5;5Mx\x1b[0n") + "\x1b[0n" + "ls\r";
   ASSERT_EQ(::write(pty.master, in.data(), in.size()), ssize_t(in.size()));
-  int status = 0;
-  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 0) << "give_back did not see the fence's answer";
+  EXPECT_EQ(exit_code(pid), 0) << "give_back did not see the fence's answer";
   EXPECT_TRUE(pty.canonical());
   EXPECT_EQ(input_left(pty), "ls\r");
 }
@@ -660,10 +664,7 @@ TEST(Terminal, GiveBackWithoutTheFencesAnswerFlushesTheInput) {
   ASSERT_GT(pid, 0);
   ASSERT_NE(read_master_until(pty, "\x1b[5n").find("\x1b[5n"), std::string::npos);
   ASSERT_EQ(::write(pty.master, "\x1b[0nls\r", 7), 7);  // the frame's answer only
-  int status = 0;
-  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 1);
+  EXPECT_EQ(exit_code(pid), 1);
   EXPECT_GE(std::chrono::steady_clock::now() - start, std::chrono::milliseconds(300));
   EXPECT_TRUE(pty.canonical());
   EXPECT_EQ(input_left(pty), "");
@@ -677,10 +678,7 @@ TEST(Terminal, GiveBackWithNoAnswerOwedEndsAtOnce) {
   const auto start = std::chrono::steady_clock::now();
   const pid_t pid = fork_giving_back(pty, 0, 3000);
   ASSERT_GT(pid, 0);
-  int status = 0;
-  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 1);
+  EXPECT_EQ(exit_code(pid), 1);
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::milliseconds(1000));
   const std::string out = pty.read_master();
   EXPECT_EQ(out.find("\x1b[5n"), std::string::npos);
@@ -699,10 +697,7 @@ TEST(Terminal, GiveBackCountsAnAnswerCutByTheLastRead) {
   ASSERT_GT(pid, 0);
   ASSERT_NE(read_master_until(pty, "\x1b[5n").find("\x1b[5n"), std::string::npos);
   ASSERT_EQ(::write(pty.master, "n\x1b[0nls\r", 8), 8);
-  int status = 0;
-  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 0);
+  EXPECT_EQ(exit_code(pid), 0);
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::milliseconds(2500));
   EXPECT_EQ(input_left(pty), "ls\r");
 }
