@@ -119,7 +119,8 @@ class TerminalModel {
   // xterm auto-wrap: printing in the last column leaves the cursor there with a pending wrap;
   // the next printable wraps to the next row first.
   void print(uint32_t cp) {
-    if (cp != 0x2580 && (cp < 0x20 || cp >= 0x7f)) return fail("unexpected code point " + std::to_string(cp));
+    // (The presenter prints the half block, ASCII and, in HUD text, letters from U+00A0 on.)
+    if (cp < 0x20 || (cp >= 0x7f && cp < 0xa0)) return fail("unexpected code point " + std::to_string(cp));
     if (pending_wrap_) {
       if (row_ + 1 >= rows_) return fail("auto-wrap on the bottom row would scroll");
       ++row_;

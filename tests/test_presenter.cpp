@@ -408,6 +408,36 @@ TEST(Presenter, HudTextDrawnOverTheImageForOneFrame) {
   ASSERT_TRUE(grid_matches(model, img, opt, {{27, 2, "lon", pack_rgba(1, 1, 1), pack_rgba(2, 2, 2)}}));
 }
 
+// HUD text is UTF-8: a letter one cell wide (Latin, Greek, Cyrillic) is one cell, sent as its
+// UTF-8 bytes; a wide or zero-width character, and each byte of a malformed sequence, is a '?'
+// cell, so the text never takes more or fewer cells than it counts. Without half blocks (a
+// terminal that may not take UTF-8) every non-ASCII character is a '?'.
+TEST(Presenter, HudTextIsUtf8OneCellACharacter) {
+  const std::string text = "a\xc3\xb1o \xd0\x96\xce\xbb \xe6\x97\xa5\xcc\x81 \xff\xc3 \xed\xa0\x80!";
+  // a, n-tilde, o, space, Cyrillic Zhe, Greek lambda, space, a CJK ideograph (two cells wide), a
+  // combining acute (none), space, a byte that starts nothing, a truncated sequence, space, a
+  // surrogate (three bytes, each malformed), '!'.
+  const std::vector<uint32_t> half = {'a', 0xf1, 'o', ' ', 0x416, 0x3bb, ' ', '?', '?', ' ', '?', '?', ' ', '?', '?', '?', '!'};
+  for (const Glyph glyph : {Glyph::HalfBlock, Glyph::Space}) {
+    ConsolePresenter::Options opt;
+    opt.glyph = glyph;
+    ConsolePresenter p(opt);
+    Image img(24, 4);
+    draw_pattern(img, 0);
+    const int rows = glyph == Glyph::HalfBlock ? 2 : 4;
+    TerminalModel model(24, rows);
+    ASSERT_TRUE(feed_frame(model, p.encode(img.view())));
+    p.draw_text(2, 1, text, pack_rgba(255, 255, 255), pack_rgba(0, 0, 0));
+    ASSERT_TRUE(feed_frame(model, p.encode(img.view())));
+    for (std::size_t i = 0; i < half.size(); ++i) {
+      const uint32_t want = glyph == Glyph::HalfBlock || half[i] < 0x80 ? half[i] : '?';
+      EXPECT_EQ(model.cell(int(2 + i), 1).cp, want) << "cell " << i;
+    }
+    // The cell after the text is the picture's again.
+    EXPECT_NE(model.cell(int(2 + half.size()), 1).cp, uint32_t('!'));
+  }
+}
+
 TEST(Presenter, NaiveWritesEveryCellWithBothColours) {
   ConsolePresenter::Options opt;
   ConsolePresenter p(opt);

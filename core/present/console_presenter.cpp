@@ -156,10 +156,48 @@ void ConsolePresenter::invalidate() {
   cursor_valid_ = false;
 }
 
+namespace {
+
+constexpr uint32_t kBadText = 0xffffffffu;  // a byte of draw_text's that is no character
+
+// The code point that starts text[i] in UTF-8 and its length in bytes: kBadText and 1 for a byte
+// that starts no well-formed sequence (a stray continuation, a truncated, overlong or surrogate
+// sequence, or one past U+10FFFF).
+std::pair<uint32_t, std::size_t> decode_utf8(std::string_view text, std::size_t i) {
+  const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(text[k]); };
+  const unsigned char b0 = byte(i);
+  if (b0 < 0x80) return {b0, 1};
+  const std::size_t len = b0 >= 0xc2 && b0 <= 0xdf ? 2 : b0 >= 0xe0 && b0 <= 0xef ? 3 : b0 >= 0xf0 && b0 <= 0xf4 ? 4 : 0;
+  if (len == 0 || i + len > text.size()) return {kBadText, 1};
+  uint32_t cp = b0 & (0x7f >> len);
+  for (std::size_t k = 1; k < len; ++k) {
+    if ((byte(i + k) & 0xc0) != 0x80) return {kBadText, 1};
+    cp = (cp << 6) | (byte(i + k) & 0x3f);
+  }
+  constexpr uint32_t kLeast[5] = {0, 0, 0x80, 0x800, 0x10000};
+  if (cp < kLeast[len] || cp > 0x10ffff || (cp >= 0xd800 && cp <= 0xdfff)) return {kBadText, 1};
+  return {cp, len};
+}
+
+// Letters that every terminal draws one cell wide (wcwidth 1): Latin-1 but the soft hyphen,
+// Latin Extended-A and -B, the Greek and Cyrillic letters (not their combining marks, which take
+// no cell). Outside these, a character's width depends on the terminal's tables (CJK and emoji
+// are two cells, combining marks none): a HUD that miscounted its cells would shift the picture.
+bool one_cell_letter(uint32_t cp) {
+  if (cp >= 0xa0 && cp <= 0x24f) return cp != 0xad;
+  if (cp >= 0x386 && cp <= 0x3ce) return cp != 0x387 && cp != 0x38b && cp != 0x38d && cp != 0x3a2;
+  return (cp >= 0x400 && cp <= 0x482) || (cp >= 0x48a && cp <= 0x4ff);
+}
+
+}  // namespace
+
 void ConsolePresenter::draw_text(int col, int row, std::string_view text, uint32_t fg, uint32_t bg) {
   // Characters beyond INT_MAX columns are off every grid; counting to them would overflow.
-  for (std::size_t i = 0; i < text.size() && static_cast<long long>(col) + static_cast<long long>(i) <= INT_MAX; ++i) {
-    overlay_.push_back({static_cast<int>(col + static_cast<long long>(i)), row, text[i], fg, bg});
+  long long at = col;
+  for (std::size_t i = 0; i < text.size() && at <= INT_MAX; ++at) {
+    const auto [cp, len] = decode_utf8(text, i);
+    overlay_.push_back({static_cast<int>(at), row, cp, fg, bg});
+    i += len;
   }
 }
 
@@ -206,8 +244,7 @@ void ConsolePresenter::build_cells(const ImageView& image) {
   }
   for (const OverlayChar& o : overlay_) {
     if (o.row < 0 || o.row >= rows_ || o.col < 0 || o.col >= cols_) continue;
-    const unsigned char ch = static_cast<unsigned char>(o.ch);
-    const uint32_t glyph = ch >= 0x20 && ch < 0x7f ? ch : '?';
+    const uint32_t glyph = (o.ch >= 0x20 && o.ch < 0x7f) || (half && one_cell_letter(o.ch)) ? o.ch : '?';
     next_[std::size_t(o.row) * cols_ + o.col] =
         glyph == ' ' ? Cell{' ', kNoFg, quantize(o.bg)} : Cell{glyph, quantize(o.fg), quantize(o.bg)};
   }
@@ -263,6 +300,11 @@ char* ConsolePresenter::put_sgr(char* p, const Cell& cell, Pen& pen, bool force_
 
 char* ConsolePresenter::put_glyph(char* p, uint32_t glyph) {
   if (glyph == kHalfBlock) return put_literal(p, "\xe2\x96\x80");
+  if (glyph >= 0x80) {  // a HUD letter (one_cell_letter), two bytes
+    *p++ = char(0xc0 | (glyph >> 6));
+    *p++ = char(0x80 | (glyph & 0x3f));
+    return p;
+  }
   *p++ = char(glyph);
   return p;
 }

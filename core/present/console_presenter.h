@@ -89,8 +89,10 @@ class ConsolePresenter {
   // Call after a resize, SIGCONT, or any output that did not come from this presenter.
   void invalidate();
 
-  // Text drawn over the image cells of the next frame only (a HUD): each byte becomes one cell
-  // with that character and colours. Printable ASCII only; other bytes show as '?'. Parts
+  // Text drawn over the image cells of the next frame only (a HUD), UTF-8: each character becomes
+  // one cell with that character and colours. Printable ASCII, and with half blocks (which say the
+  // terminal takes UTF-8) the letters one cell wide of Latin-1, Latin Extended-A and -B, Greek and
+  // Cyrillic; any other character, and each byte of a malformed sequence, shows as '?'. Parts
   // outside the frame are clipped.
   void draw_text(int col, int row, std::string_view text, uint32_t fg, uint32_t bg);
 
@@ -128,7 +130,7 @@ class ConsolePresenter {
   };
   struct OverlayChar {
     int col, row;
-    char ch;
+    uint32_t ch;  // a code point, or kBadText for a malformed byte
     uint32_t fg, bg;
   };
   static constexpr uint32_t kNoFg = 0xfffffffeu;
@@ -144,7 +146,7 @@ class ConsolePresenter {
   // Byte costs and emitters of the pieces of the stream.
   int color_cost(uint32_t c) const;
   int sgr_cost(const Cell& cell, const Pen& pen) const;
-  static int glyph_cost(uint32_t glyph) { return glyph == 0x2580 ? 3 : 1; }
+  static int glyph_cost(uint32_t glyph) { return glyph < 0x80 ? 1 : glyph < 0x800 ? 2 : 3; }  // its UTF-8 bytes
   char* put_color(char* p, uint32_t c, bool foreground) const;
   char* put_sgr(char* p, const Cell& cell, Pen& pen, bool force_both) const;
   static char* put_glyph(char* p, uint32_t glyph);
