@@ -332,7 +332,41 @@ struct TextRun {
   int col, row;
   std::string text;
   uint32_t fg, bg;
+  std::vector<uint32_t> cells;  // what each cell from col on shows (text_cells)
 };
+
+// What ConsolePresenter::draw_text's header promises, worked out here on its own: a cell a
+// character of the UTF-8 text, and a '?' cell for each byte that starts no well-formed sequence
+// (RFC 3629: no overlong form, no surrogate, nothing past U+10FFFF); a character shows as itself
+// if it is printable ASCII, or with half blocks one of the one-cell letters listed there, else '?'.
+std::vector<uint32_t> text_cells(const std::string& text, bool half) {
+  static constexpr uint32_t kLetters[][2] = {{0xa0, 0xac},   {0xae, 0x24f},  {0x386, 0x386}, {0x388, 0x38a}, {0x38c, 0x38c},
+                                            {0x38e, 0x3a1}, {0x3a3, 0x3ce}, {0x400, 0x482}, {0x48a, 0x4ff}};
+  std::vector<uint32_t> cells;
+  for (std::size_t i = 0; i < text.size();) {
+    const unsigned b = static_cast<unsigned char>(text[i]);
+    const int more = b < 0x80 ? 0 : (b & 0xe0) == 0xc0 ? 1 : (b & 0xf0) == 0xe0 ? 2 : (b & 0xf8) == 0xf0 ? 3 : -1;
+    uint32_t cp = more == 0 ? b : more == 1 ? (b & 0x1f) : more == 2 ? (b & 0x0f) : (b & 0x07);
+    bool ok = more >= 0 && i + std::size_t(more) < text.size();
+    for (int k = 1; ok && k <= more; ++k) {
+      const unsigned c = static_cast<unsigned char>(text[i + std::size_t(k)]);
+      ok = (c & 0xc0) == 0x80;
+      cp = (cp << 6) | (c & 0x3f);
+    }
+    const uint32_t least = more == 1 ? 0x80 : more == 2 ? 0x800 : more == 3 ? 0x10000 : 0;
+    ok = ok && cp >= least && cp <= 0x10ffff && !(cp >= 0xd800 && cp <= 0xdfff);
+    if (!ok) {
+      cells.push_back('?');
+      ++i;
+      continue;
+    }
+    bool shown = cp >= 0x20 && cp < 0x7f;
+    for (const auto& r : kLetters) shown = shown || (half && cp >= r[0] && cp <= r[1]);
+    cells.push_back(shown ? cp : '?');
+    i += std::size_t(more) + 1;
+  }
+  return cells;
+}
 
 // The cell the terminal must show at (c, r) after this frame; false with a reason if it does not.
 void check_screen(const TerminalModel& model, const std::vector<uint32_t>& img, int w, int h,
@@ -348,15 +382,14 @@ void check_screen(const TerminalModel& model, const std::vector<uint32_t>& img, 
       int over_at = 0;
       for (const TextRun& t : texts) {
         const long long i = static_cast<long long>(c) - t.col;
-        if (t.row == r && i >= 0 && i < static_cast<long long>(t.text.size())) {
+        if (t.row == r && i >= 0 && i < static_cast<long long>(t.cells.size())) {
           over = &t;
           over_at = static_cast<int>(i);
         }
       }
       bool ok;
       if (over) {
-        const unsigned char ch = static_cast<unsigned char>(over->text[over_at]);
-        const uint32_t cp = ch >= 0x20 && ch < 0x7f ? ch : '?';
+        const uint32_t cp = over->cells[std::size_t(over_at)];
         const ModelColor bg = expected_color(over->bg, opt.color);
         ok = cell.bg == bg && ((cell.cp == cp && (cp == ' ' || cell.fg == expected_color(over->fg, opt.color))) ||
                                (cp == ' ' && cell.cp == 0x2580 && cell.fg == bg));  // looks the same
@@ -436,10 +469,19 @@ void presenter(const uint8_t* data, std::size_t size) {
       t.col = wild ? static_cast<int>(in.u32()) : in.range(-4, w + 4);
       t.row = wild ? static_cast<int>(in.u32()) : in.range(-2, h / 2 + 2);
       const int len = in.u8() % 24;
-      for (int i = 0; i < len; ++i) t.text.push_back(static_cast<char>(in.u8()));
+      // Bytes, and whole characters of several UTF-8 lengths and widths (a letter, CJK, a
+      // combining mark, the soft hyphen, a Cyrillic letter, an emoji), which random bytes rarely are.
+      static constexpr std::string_view kPieces[] = {"\xc3\xb1", "\xe6\x97\xa5", "\xcc\x81", "\xc2\xad",
+                                                     "\xd0\x96", "\xf0\x9f\x98\x80"};
+      for (int i = 0; i < len; ++i) {
+        const uint8_t b = in.u8();
+        if (b >= 0xf0 && (b & 0x0f) < std::size(kPieces)) t.text += kPieces[b & 0x0f];
+        else t.text.push_back(static_cast<char>(b));
+      }
       t.fg = in.u32() & 0x00ffffffu;
       t.bg = in.u32() & 0x00ffffffu;
       p.draw_text(t.col, t.row, t.text, t.fg, t.bg);
+      t.cells = text_cells(t.text, p.options().glyph == Glyph::HalfBlock);
       texts.push_back(std::move(t));
     }
     const ImageView view{img.data(), w, h, w};
