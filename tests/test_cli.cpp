@@ -254,10 +254,15 @@ TEST(Cli, WhatTheSystemWillNotGiveIsOneErrorLine) {
 #else
   TempDir dir;
   const std::string out = dir.file("x.png");
-  const Result threads = shell("(ulimit -v 150000 && '" + std::string(TILERAST_BINARY) +
-                               "' render --scene spot-console --threads 64 --out '" + out + "')");
-  expect_error(threads, "cannot start 64 threads: only ");
-  EXPECT_EQ(threads.code, 1);
+  // 150000: not even the threads' stacks fit. 400000: their stacks fit, but not as well the heap
+  // arenas their first allocations reserve (the refusal's trial had not allocated, and the first
+  // frame's workers then failed to start, ending the process in std::terminate in 3 of 3 runs).
+  for (const char* limit : {"150000", "400000"}) {
+    const Result threads = shell(std::string("(ulimit -v ") + limit + " && '" + TILERAST_BINARY +
+                                 "' render --scene spot-console --threads 64 --out '" + out + "')");
+    expect_error(threads, "cannot start 64 threads: only ");
+    EXPECT_EQ(threads.code, 1) << "ulimit -v " << limit;
+  }
   const Result memory = shell("(ulimit -v 300000 && '" + std::string(TILERAST_BINARY) +
                               "' render --scene spot-console --size 8000x8000 --threads 1 --out '" + out + "')");
   expect_error(memory, "out of memory");

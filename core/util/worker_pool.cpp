@@ -50,7 +50,10 @@ SharedLimit& shared_limit() {
 
 // Starts `count` threads of `stack` bytes of stack that wait until all have started, then lets
 // them end and joins them: how many could run at once, and the error of the first that could not
-// (0 if none failed).
+// (0 if none failed). Each allocates, as a worker does: glibc gives a thread its own heap arena
+// (64 MiB of address space each, up to 8 a core), which later threads reuse. (Threads that did not
+// allocate passed under ulimit -v 400000 with 64 of them, and the first frame's workers then could
+// not start: std::terminate in 3 of 3 runs.)
 int try_threads(int count, std::size_t stack, int& error) {
   struct Gate {
     std::mutex mutex;
@@ -58,6 +61,9 @@ int try_threads(int count, std::size_t stack, int& error) {
     bool open = false;
   } gate;
   auto wait = [](void* arg) -> void* {
+    static void* volatile allocated;  // (volatile: the allocation is not optimised away)
+    allocated = std::malloc(64);
+    std::free(allocated);
     Gate& g = *static_cast<Gate*>(arg);
     std::unique_lock<std::mutex> lock(g.mutex);
     g.opened.wait(lock, [&] { return g.open; });
