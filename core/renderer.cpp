@@ -310,13 +310,30 @@ Renderer::Renderer(const RendererConfig& config) : impl_(std::make_unique<Impl>(
 
 Renderer::~Renderer() = default;
 
+namespace {
+
+// Settings whose enums hold no value of theirs (a cast from a number) are refused: the backends'
+// dispatch on them differed, and so did the frames they drew.
+void check_settings(const RenderSettings& s) {
+  const auto refuse = [](const char* what, int value) {
+    throw std::invalid_argument(std::string("render settings: ") + what + " " + std::to_string(value) + " is no value of its enum");
+  };
+  if (static_cast<unsigned>(s.shading) > static_cast<unsigned>(ShadingMode::Phong)) refuse("shading", int(s.shading));
+  if (static_cast<unsigned>(s.primitives) > static_cast<unsigned>(PrimitiveMode::Points)) refuse("primitives", int(s.primitives));
+  if (static_cast<unsigned>(s.cull) > static_cast<unsigned>(CullMode::None)) refuse("cull", int(s.cull));
+}
+
+}  // namespace
+
 void Renderer::render(const Scene& scene, const RenderSettings& settings, Framebuffer& fb, FrameStats* stats) {
   if (fb.width() < 1 || fb.height() < 1) throw std::invalid_argument("the framebuffer has no size (resize it first)");
+  check_settings(settings);
   FrameStats local;
   impl_->render(scene, settings, fb, stats ? *stats = FrameStats{}, *stats : local);
 }
 
 void Renderer::set_backend(Backend b) {
+  if (!parse_backend(backend_name(b))) throw std::invalid_argument("backend " + std::to_string(int(b)) + " is no Backend");
   if (!backend_supported(b)) {
     throw std::invalid_argument(std::string("backend ") + backend_name(b) + " is not supported by this CPU");
   }

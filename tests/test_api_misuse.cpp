@@ -5,6 +5,7 @@
 // written out of bounds.
 #include <gtest/gtest.h>
 
+#include <cerrno>
 #include <cstdint>
 #include <memory>
 #include <stdexcept>
@@ -220,8 +221,27 @@ TEST(HandBuilt, ConfigurationIsCheckedWhereverItIsGiven) {
   EXPECT_EQ(r.tile_size_for(640, 480), 32);
   EXPECT_THROW(r.set_threads(100000), std::invalid_argument);
   EXPECT_THROW(r.set_tile_size(48), std::invalid_argument);
+  EXPECT_THROW(r.set_backend(static_cast<Backend>(7)), std::invalid_argument);
   EXPECT_EQ(r.threads(), 3);
   EXPECT_EQ(r.tile_size_for(640, 480), 32);
+  // Enums cast from numbers that name none of their values (the backends had drawn ShadingMode(9)
+  // differently).
+  const Model m = grid_model(2);
+  Framebuffer fb(64, 48);
+  RenderSettings bad;
+  bad.shading = static_cast<ShadingMode>(9);
+  EXPECT_THROW(r.render(scene_of(m, 64, 48), bad, fb), std::invalid_argument);
+  bad = {};
+  bad.primitives = static_cast<PrimitiveMode>(3);
+  EXPECT_THROW(r.render(scene_of(m, 64, 48), bad, fb), std::invalid_argument);
+  bad = {};
+  bad.cull = static_cast<CullMode>(3);
+  EXPECT_THROW(r.render(scene_of(m, 64, 48), bad, fb), std::invalid_argument);
+  ConsolePresenter::Options po;
+  po.color = static_cast<ColorMode>(2);
+  EXPECT_THROW(ConsolePresenter{po}, std::invalid_argument);
+  ConsolePresenter p;
+  EXPECT_THROW(p.set_glyph(static_cast<Glyph>(2)), std::invalid_argument);
 }
 
 // The helpers a hand-built mesh meets: normals computed over triangles with an index past the
@@ -240,6 +260,10 @@ TEST(HandBuilt, HelpersTakeWhatAHandBuiltMeshHolds) {
   ConsolePresenter p;
   EXPECT_THROW(p.encode(Framebuffer().view()), std::invalid_argument);
   EXPECT_THROW(p.present(Framebuffer().view(), -1), std::invalid_argument);
+  // No descriptor is an error (EBADF), not a frame dropped for a slow terminal, to be tried again.
+  Framebuffer fb(8, 4);
+  EXPECT_EQ(p.present(fb.view(), -1), PresentResult::Error);
+  EXPECT_EQ(p.last_errno(), EBADF);
 }
 
 // Overdraw counting asked for before the framebuffer has a size takes effect at the first resize
@@ -255,6 +279,7 @@ TEST(HandBuilt, OverdrawAskedForBeforeTheSizeIsKept) {
   EXPECT_EQ(fb.overdraw(32, 24), 1u);
   fb.enable_overdraw(false);
   EXPECT_EQ(fb.overdraw_row(0), nullptr);
+  EXPECT_EQ(fb.overdraw(32, 24), 0u);  // (it had read through null)
 }
 
 }  // namespace

@@ -74,7 +74,10 @@ class Framebuffer {
     forget_clean_tiles();
     return overdraw_enabled() ? overdraw_.data() + static_cast<std::size_t>(y) * stride_ : nullptr;
   }
-  uint32_t overdraw(int x, int y) const { return overdraw_[static_cast<std::size_t>(y) * stride_ + x]; }
+  // (x, y) inside the frame, as for pixel(); 0 while counting is off (it had read through null).
+  uint32_t overdraw(int x, int y) const {
+    return overdraw_enabled() ? overdraw_[static_cast<std::size_t>(y) * stride_ + x] : 0;
+  }
 
   // Whole-frame clear (the tiled renderer clears per tile instead; this is for tools and tests).
   void clear(uint32_t color, float depth = 0.0f);

@@ -135,15 +135,31 @@ uint32_t xterm256_rgb(uint8_t index) {
   return pack_rgba(kLevels[i / 36], kLevels[i / 6 % 6], kLevels[i % 6]);
 }
 
-ConsolePresenter::ConsolePresenter(const Options& options) : options_(options) {}
+namespace {
+
+// A mode cast from a number that names none is refused (it had been drawn as one of the others).
+void check_modes(ColorMode color, Glyph glyph) {
+  if (color != ColorMode::TrueColor && color != ColorMode::Palette256)
+    throw std::invalid_argument("console presenter: colour mode " + std::to_string(int(color)) + " is no ColorMode");
+  if (glyph != Glyph::HalfBlock && glyph != Glyph::Space)
+    throw std::invalid_argument("console presenter: glyph " + std::to_string(int(glyph)) + " is no Glyph");
+}
+
+}  // namespace
+
+ConsolePresenter::ConsolePresenter(const Options& options) : options_(options) {
+  check_modes(options.color, options.glyph);
+}
 
 void ConsolePresenter::set_color_mode(ColorMode mode) {
+  check_modes(mode, options_.glyph);
   if (mode == options_.color) return;
   options_.color = mode;
   invalidate();
 }
 
 void ConsolePresenter::set_glyph(Glyph glyph) {
+  check_modes(options_.color, glyph);
   if (glyph == options_.glyph) return;
   options_.glyph = glyph;
   invalidate();
@@ -533,6 +549,12 @@ PresentResult ConsolePresenter::present(const ImageView& image, int fd) {
   check_view(image);
   stats_ = {};
   last_errno_ = 0;
+  if (fd < 0) {  // (poll() skips a negative descriptor: the frame had been dropped, every time)
+    last_errno_ = EBADF;
+    invalidate();  // (as for any Error: the next frame goes in full)
+    overlay_.clear();
+    return PresentResult::Error;
+  }
   int64_t t0 = now_ns();
   if (has_pending()) {
     const bool done = drain(fd, options_.flush_timeout_ms, stats_.bytes_written);

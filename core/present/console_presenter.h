@@ -72,6 +72,8 @@ class ConsolePresenter {
   };
 
   ConsolePresenter() : ConsolePresenter(Options{}) {}
+  // Throws std::invalid_argument for a colour mode or glyph that is no value of its enum (as the
+  // setters below do).
   explicit ConsolePresenter(const Options& options);
 
   const Options& options() const { return options_; }
