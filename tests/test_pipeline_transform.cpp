@@ -743,11 +743,12 @@ TEST(PipelineCanonicalScenes, SameBytesForAnyThreadCountAndTileSize) {
 }
 
 // Frame k is the model turned k degrees, so frames 360 apart are the same picture, byte for byte
-// (the angle had been k as a float: frame 36010 differed from frame 10 in 22 pixels).
+// (the angle had been k as a float: frame 36010 differed from frame 10 in 22 pixels; past 2^24 the
+// float was another frame: 33554530, 10 degrees, turned as 33554528, 8). -350 is 10 as well.
 TEST(PipelineCanonicalScenes, FramesAWholeTurnApartAreTheSame) {
   Framebuffer ref(240, 134);
   render(builder().build(*find_scene("spot-console"), 10), settings(ShadingMode::Phong, CullMode::Back), ref, 1, 0);
-  for (const int frame : {370, 36010, 1000090}) {
+  for (const int frame : {370, 36010, 1000090, 33554530, -350}) {
     Framebuffer fb(240, 134);
     render(builder().build(*find_scene("spot-console"), frame), settings(ShadingMode::Phong, CullMode::Back), fb, 1, 0);
     std::string where;

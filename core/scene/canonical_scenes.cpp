@@ -93,7 +93,9 @@ Scene SceneBuilder::orbit_scene(const Model& m, int frame, int width, int height
   scene.lights = canonical_lights();
   ModelInstance inst;
   inst.model = &m;
-  inst.transform.rotation_deg = {0.0f, static_cast<float>(frame), 0.0f};  // (one turn is 360: Transform::matrix)
+  // Frame k turns k mod 360 degrees, reduced here in integers: as a float, frame 33554530 (10
+  // degrees) had been 33554528 (8). (Transform::matrix also reduces, a negative k too.)
+  inst.transform.rotation_deg = {0.0f, static_cast<float>(frame % 360), 0.0f};
   scene.instances.push_back(inst);
   return scene;
 }
