@@ -709,6 +709,52 @@ TEST(BadInput, OversizedTextureIsRefusedBeforeDecoding) {
   }
 }
 
+// Binary PGM and PPM are read as Netpbm has them: samples of one byte, or of two big-endian ones
+// where the maximum value is over 255, each scaled to 0-255 by that maximum; a file cut short is
+// refused. (stb had read 16-bit samples in the machine's byte order and past its buffer, a crash
+// from 256 x 256 texels on; a file cut short came out of uninitialised memory, another picture each
+// run; and it did not scale.)
+TEST(BadInput, PgmAndPpmTexturesAreReadAsNetpbmHasThem) {
+  TempDir d;
+  const auto be16 = [](int v) { return std::string{static_cast<char>(v >> 8), static_cast<char>(v & 0xff)}; };
+  const auto scaled = [](int v, int max) { return (v * 255 + max / 2) / max; };
+  std::string pgm = "P5\n# a comment\n4 3\n65535\n";
+  for (int i = 0; i < 12; ++i) pgm += be16(i * 5000 + 255);
+  const Texture grey = load_texture(d.write("g.pgm", pgm));
+  ASSERT_EQ(grey.width, 4);
+  ASSERT_EQ(grey.height, 3);
+  for (int i = 0; i < 12; ++i) {
+    const int v = scaled(i * 5000 + 255, 65535);
+    EXPECT_EQ(grey.texels[std::size_t(i)], pack_rgba(v, v, v, 255)) << "texel " << i;
+  }
+  const Texture rgb = load_texture(d.write("c.ppm", "P6 2 1 1000\n" + be16(1000) + be16(500) + be16(0) + be16(1) + be16(999) + be16(2)));
+  ASSERT_EQ(rgb.texels.size(), 2u);
+  EXPECT_EQ(rgb.texels[0], pack_rgba(255, scaled(500, 1000), 0, 255));
+  EXPECT_EQ(rgb.texels[1], pack_rgba(scaled(1, 1000), scaled(999, 1000), scaled(2, 1000), 255));
+  const Texture dim = load_texture(d.write("d.pgm", std::string("P5 2 1 15 \x0f\x07", 13)));
+  EXPECT_EQ(dim.texels[0], pack_rgba(255, 255, 255, 255));
+  EXPECT_EQ(dim.texels[1], pack_rgba(scaled(7, 15), scaled(7, 15), scaled(7, 15), 255));
+  try {
+    load_texture(d.write("cut.ppm", "P6\n4 4\n255\n" + std::string(40, 'x')));
+    ADD_FAILURE() << "loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("cut short: 40 bytes of samples where 4 x 4 needs 48"), std::string::npos) << e.what();
+  }
+}
+
+// A Radiance HDR file is refused at once: Debian's stb_image loops forever on a truncated
+// run-length one (CVE-2021-42715).
+TEST(BadInput, HdrTexturesAreRefused) {
+  TempDir d;
+  const std::string path = d.write("t.hdr", std::string("#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 16 +X 16\n\x02\x02\x00\x10", 51));
+  try {
+    load_texture(path);
+    ADD_FAILURE() << "loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("a Radiance HDR image, not supported as a texture"), std::string::npos) << e.what();
+  }
+}
+
 // ---- PNG ----------------------------------------------------------------------------------------
 
 TEST(Png, RoundTrip) {

@@ -1,9 +1,11 @@
 #include "scene/texture.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <stdexcept>
 
@@ -39,6 +41,65 @@ bool png_header_size(const std::string& path, int& w, int& h) {
   return true;
 }
 
+// Binary PGM and PPM (P5, P6) are read here: Debian's stb_image (2.27) reads their 16-bit samples
+// in the machine's byte order, not big-endian, then reduces them past its buffer (a segfault from
+// 256 x 256 texels on); it reads a file cut short into uninitialised memory (another picture each
+// run), and it does not scale by the maximum value.
+bool is_binary_pnm(const std::string& path) {
+  char magic[2] = {};
+  std::ifstream in(path, std::ios::binary);
+  return in.read(magic, 2) && magic[0] == 'P' && (magic[1] == '5' || magic[1] == '6');
+}
+
+// Netpbm's format: the magic, width, height and maximum value as decimal numbers separated by
+// whitespace (and # comments to the end of a line), one whitespace byte, then the samples, rows
+// top down, one byte each or two (big-endian) where the maximum value is over 255. A sample s is
+// s * 255 / max, rounded to nearest. The size was checked against the limits already (stbi_info).
+void read_pnm(const std::string& path, Texture& tex) {
+  std::ifstream in(path, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::size_t at = 2;
+  const auto number = [&]() -> long {
+    for (;;) {
+      while (at < bytes.size() && std::isspace(static_cast<unsigned char>(bytes[at]))) ++at;
+      if (at < bytes.size() && bytes[at] == '#') {
+        while (at < bytes.size() && bytes[at] != '\n' && bytes[at] != '\r') ++at;
+        continue;
+      }
+      break;
+    }
+    long v = 0;
+    const std::size_t start = at;
+    while (at < bytes.size() && std::isdigit(static_cast<unsigned char>(bytes[at])) && v <= 65536) v = v * 10 + (bytes[at++] - '0');
+    return at == start ? -1 : v;
+  };
+  const long w = number(), h = number(), max = number();
+  if (w != tex.width || h != tex.height || max < 1 || max > 65535 || at >= bytes.size() ||
+      !std::isspace(static_cast<unsigned char>(bytes[at]))) {
+    fail(path, "cannot decode image (a malformed PGM or PPM header)");
+  }
+  ++at;
+  const int channels = bytes[1] == '5' ? 1 : 3, sample_bytes = max > 255 ? 2 : 1;
+  const std::size_t count = tex.texels.size();
+  const std::size_t need = count * static_cast<std::size_t>(channels * sample_bytes);
+  if (bytes.size() - at < need) {
+    fail(path, "cannot decode image (cut short: " + std::to_string(bytes.size() - at) + " bytes of samples where " +
+                   std::to_string(w) + " x " + std::to_string(h) + " needs " + std::to_string(need) + ")");
+  }
+  const unsigned char* p = reinterpret_cast<const unsigned char*>(bytes.data()) + at;
+  const auto sample = [&]() -> uint8_t {
+    const uint32_t s = sample_bytes == 2 ? (uint32_t{p[0]} << 8) | p[1] : p[0];
+    p += sample_bytes;
+    return static_cast<uint8_t>((std::min<uint32_t>(s, uint32_t(max)) * 255 + uint32_t(max) / 2) / uint32_t(max));
+  };
+  for (std::size_t i = 0; i < count; ++i) {
+    const uint8_t r = sample();
+    const uint8_t g = channels == 3 ? sample() : r;
+    const uint8_t b = channels == 3 ? sample() : r;
+    tex.texels[i] = pack_rgba(r, g, b, 255);
+  }
+}
+
 }  // namespace
 
 Texture load_texture(const std::string& path, std::size_t max_texels) {
@@ -63,8 +124,9 @@ Texture load_texture(const std::string& path, std::size_t max_texels) {
                    ", more than the texture memory left for this model (" + std::to_string(max_texels) + " texels)");
   }
 
-  std::unique_ptr<stbi_uc, void (*)(void*)> data(stbi_load(path.c_str(), &w, &h, &channels, 4), stbi_image_free);
-  if (!data) fail(path, "cannot decode image (" + stb_reason() + ")");
+  // Debian's stb_image (2.27 of 2022) loops forever on a truncated run-length Radiance file
+  // (CVE-2021-42715); a texture here is 8 bits a channel anyway.
+  if (stbi_is_hdr(path.c_str())) fail(path, "a Radiance HDR image, not supported as a texture");
 
   Texture tex;
   tex.width = w;
@@ -72,8 +134,14 @@ Texture load_texture(const std::string& path, std::size_t max_texels) {
   tex.source = path;
   const std::size_t count = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
   tex.texels.resize(count);
-  const stbi_uc* p = data.get();
-  for (std::size_t i = 0; i < count; ++i, p += 4) tex.texels[i] = pack_rgba(p[0], p[1], p[2], p[3]);
+  if (is_binary_pnm(path)) {
+    read_pnm(path, tex);
+  } else {
+    std::unique_ptr<stbi_uc, void (*)(void*)> data(stbi_load(path.c_str(), &w, &h, &channels, 4), stbi_image_free);
+    if (!data) fail(path, "cannot decode image (" + stb_reason() + ")");
+    const stbi_uc* p = data.get();
+    for (std::size_t i = 0; i < count; ++i, p += 4) tex.texels[i] = pack_rgba(p[0], p[1], p[2], p[3]);
+  }
   return tex;
 }
 
