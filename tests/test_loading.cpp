@@ -742,6 +742,28 @@ TEST(BadInput, PgmAndPpmTexturesAreReadAsNetpbmHasThem) {
   }
 }
 
+// An uncompressed TGA shorter than its header says is refused (stb had decoded it from memory it
+// never wrote: another picture each run); a whole one loads.
+TEST(BadInput, TgaCutShortIsRefused) {
+  TempDir d;
+  // True-colour (type 2), 2 x 2, 24 bits, bottom-up; pixels stored blue, green, red.
+  std::string tga(18, '\0');
+  tga[2] = 2;
+  tga[12] = 2;
+  tga[14] = 2;
+  tga[16] = 24;
+  const std::string pixels = std::string("\x03\x02\x01", 3) + "\x06\x05\x04" + "\x09\x08\x07" + "\x0c\x0b\x0a";
+  const Texture whole = load_texture(d.write("whole.tga", tga + pixels));
+  ASSERT_EQ(whole.texels.size(), 4u);
+  EXPECT_EQ(whole.texels[0], pack_rgba(7, 8, 9, 255));  // (the top row is the file's last)
+  try {
+    load_texture(d.write("cut.TGA", tga + pixels.substr(0, 7)));
+    ADD_FAILURE() << "loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("cut short: 25 bytes where its header needs 30"), std::string::npos) << e.what();
+  }
+}
+
 // A Radiance HDR file is refused at once: Debian's stb_image loops forever on a truncated
 // run-length one (CVE-2021-42715).
 TEST(BadInput, HdrTexturesAreRefused) {

@@ -100,6 +100,29 @@ void read_pnm(const std::string& path, Texture& tex) {
   }
 }
 
+// An uncompressed TGA (types 1, 2, 3: colour-mapped, true-colour, grey) shorter than its header
+// says: stb_image decodes it from memory it never wrote (another picture each run). Named .tga,
+// as TGA has no signature (stb tries it last). Returns the reason, or "" when it is whole or no
+// such file.
+std::string short_tga_reason(const std::string& path) {
+  if (path.size() < 4) return "";
+  std::string ext = path.substr(path.size() - 4);
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext != ".tga") return "";
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  const std::streamoff size = in.tellg();
+  unsigned char b[18];
+  in.seekg(0);
+  if (size < 18 || !in.read(reinterpret_cast<char*>(b), sizeof b)) return "";
+  const int type = b[2];
+  if (type < 1 || type > 3) return "";
+  const auto le16 = [&](int at) { return std::size_t{b[at]} | (std::size_t{b[at + 1]} << 8); };
+  const std::size_t map = b[1] ? le16(5) * ((std::size_t{b[7]} + 7) / 8) : 0;
+  const std::size_t need = 18 + std::size_t{b[0]} + map + le16(12) * le16(14) * ((std::size_t{b[16]} + 7) / 8);
+  if (static_cast<std::size_t>(size) >= need) return "";
+  return "cannot decode image (cut short: " + std::to_string(size) + " bytes where its header needs " + std::to_string(need) + ")";
+}
+
 }  // namespace
 
 Texture load_texture(const std::string& path, std::size_t max_texels) {
@@ -134,6 +157,7 @@ Texture load_texture(const std::string& path, std::size_t max_texels) {
   tex.source = path;
   const std::size_t count = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
   tex.texels.resize(count);
+  if (const std::string why = short_tga_reason(path); !why.empty()) fail(path, why);
   if (is_binary_pnm(path)) {
     read_pnm(path, tex);
   } else {
