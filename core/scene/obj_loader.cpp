@@ -1,6 +1,7 @@
 #include "scene/obj_loader.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -180,6 +181,12 @@ int check_face(std::string_view fields, const std::string& path, std::size_t lin
 }
 
 PreScan prescan(const std::string& text, const std::string& path) {
+  // Lines ended by CR alone (classic Mac OS) would be one line, and its first error a puzzle
+  // ("malformed coordinate 'v'").
+  if (const std::size_t cr = text.find('\r');
+      text.find('\n') == std::string::npos && cr != std::string::npos && text.find_first_not_of("\r \t", cr) != std::string::npos) {
+    fail(path, "its lines end in CR alone (classic Mac OS line endings); tilerast reads LF or CR LF");
+  }
   PreScan scan;
   IndexRange range;
   std::size_t line_no = 0;
@@ -209,8 +216,23 @@ PreScan prescan(const std::string& text, const std::string& path) {
       if (corners >= 3) scan.triangles += static_cast<std::size_t>(corners - 2);
     } else if (starts("v") || starts("vn") || starts("vt")) {
       const std::size_t kw = std::min(line.find_first_of(" \t\r"), line.size());
-      if (line.find_first_of("nNiI", kw) != std::string_view::npos) {
-        fail(path, "non-finite coordinate (line " + std::to_string(line_no) + ")");
+      // A number strtod reads as NaN or Inf ("nan", "-inf", "Infinity"); any other word is left
+      // to check_numbers, as malformed ("v 0 0 0 nope" had been called non-finite).
+      for (std::size_t at = line.find_first_not_of(" \t\r", kw); at < line.size(); at = line.find_first_not_of(" \t\r", at)) {
+        const std::size_t tok_end = std::min(line.find_first_of(" \t\r", at), line.size());
+        std::string_view tok = line.substr(at, tok_end - at);
+        if (!tok.empty() && (tok[0] == '+' || tok[0] == '-')) tok.remove_prefix(1);
+        const auto lower_starts = [&](std::string_view word) {
+          if (tok.size() < word.size()) return false;
+          for (std::size_t k = 0; k < word.size(); ++k)
+            if (std::tolower(static_cast<unsigned char>(tok[k])) != word[k]) return false;
+          return true;
+        };
+        if (lower_starts("nan") || lower_starts("inf")) {
+          fail(path, "non-finite coordinate '" + std::string(line.substr(at, tok_end - at)) + "' (line " +
+                         std::to_string(line_no) + ")");
+        }
+        at = tok_end;
       }
       // v x y z [w] (or with r g b), vn x y z, vt u [v [w]]: tinyobjloader fills what is missing
       // with 0, and drops a v with no number at all, so that later indices point elsewhere.
