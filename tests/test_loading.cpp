@@ -475,6 +475,33 @@ TEST(BadInput, NegativeIndicesAreResolved) {
   EXPECT_EQ(m.mesh.positions[m.mesh.indices[1]], glm::vec3(1, 0, 0));
 }
 
+// A concave polygon is split into triangles that cover it once: their areas add up to its own
+// (tinyobjloader's split of this C shape of 8 corners overlapped itself and filled the notch). A
+// quad keeps tinyobjloader's split, along the shorter diagonal.
+TEST(Loading, ConcaveFacesAreSplitIntoTrianglesThatCoverThemOnce) {
+  TempDir d;
+  const Model c = load_obj(d.write("c.obj", "v 0 0 0\nv 3 0 0\nv 3 1 0\nv 1 1 0\nv 1 2 0\nv 3 2 0\nv 3 3 0\nv 0 3 0\n"
+                                            "f 1 2 3 4 5 6 7 8\n"));
+  ASSERT_EQ(c.mesh.triangle_count(), 6u);
+  double area = 0;
+  for (std::size_t t = 0; t < 6; ++t) {
+    const glm::vec3 a = c.mesh.positions[c.mesh.indices[3 * t]], b = c.mesh.positions[c.mesh.indices[3 * t + 1]],
+                    e = c.mesh.positions[c.mesh.indices[3 * t + 2]];
+    const double signed2 = double(b.x - a.x) * (e.y - a.y) - double(b.y - a.y) * (e.x - a.x);
+    EXPECT_GT(signed2, 0) << "triangle " << t << " turns the other way or is flat";
+    area += signed2 / 2;
+  }
+  EXPECT_DOUBLE_EQ(area, 7.0);  // the 3 x 3 square less the 2 x 1 notch
+  // The quad's shorter diagonal is 1-3 (0-based): triangles (0, 1, 3) and (1, 2, 3).
+  const Model q = load_obj(d.write("q.obj", "v 0 0 0\nv 4 0 0\nv 5 1 0\nv 0 1 0\nf 1 2 3 4\n"));
+  ASSERT_EQ(q.mesh.triangle_count(), 2u);
+  const auto x_of = [&](std::size_t k) { return q.mesh.positions[q.mesh.indices[k]].x; };
+  EXPECT_EQ(x_of(0), 0.0f);
+  EXPECT_EQ(x_of(1), 4.0f);
+  EXPECT_EQ(x_of(2), 0.0f);  // (0, 1) of the fourth corner
+  EXPECT_EQ(x_of(5), 0.0f);
+}
+
 TEST(BadInput, NonFinitePositions) {
   TempDir d;
   expect_load_error(d.write("nan.obj", "v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"), "line 1");

@@ -92,6 +92,7 @@ std::string read_whole_file(const std::string& path) {
 struct PreScan {
   std::vector<std::string> mtllibs;
   std::size_t triangles = 0;
+  std::vector<uint16_t> face_corners;  // of each face of 3 or more corners, in the file's order
   std::size_t short_faces = 0, first_short_face_line = 0;  // fewer than 3 corners: tinyobjloader skips them
 };
 
@@ -213,7 +214,10 @@ PreScan prescan(const std::string& text, const std::string& path) {
                        " (line " + std::to_string(line_no) + ")");
       }
       if (corners < 3 && scan.short_faces++ == 0) scan.first_short_face_line = line_no;
-      if (corners >= 3) scan.triangles += static_cast<std::size_t>(corners - 2);
+      if (corners >= 3) {
+        scan.triangles += static_cast<std::size_t>(corners - 2);
+        scan.face_corners.push_back(static_cast<uint16_t>(corners));
+      }
     } else if (starts("v") || starts("vn") || starts("vt")) {
       const std::size_t kw = std::min(line.find_first_of(" \t\r"), line.size());
       // A number strtod reads as NaN or Inf ("nan", "-inf", "Infinity"); any other word is left
@@ -452,6 +456,127 @@ std::string resolve_texture(const std::string& texname, const fs::path& obj_dir,
   return (dirs.front() / tex).lexically_normal().string();
 }
 
+// ---- Faces into triangles -------------------------------------------------------------------------
+// tinyobjloader's own split of a polygon overlapped itself where it was concave (a C shape of 8
+// corners drew 3 layers where thin, its hole filled), so the faces are read whole and split here:
+// a quad as tinyobjloader splits it (along the shorter diagonal: the canonical models keep their
+// triangles), a larger polygon by ear clipping in the plane it most faces.
+
+using Corner = tinyobj::index_t;
+
+// Ear clipping of one polygon of n > 4 corners (c), positions `v` (x, y, z a vertex); appends n - 2
+// triangles to `out` in the polygon's winding. Where no ear is left (the polygon crosses itself)
+// a convex corner is clipped anyway, or failing that any: a fan of the rest had drawn a random
+// 4096-corner polygon 1669 layers deep. Collinear corners, or an index past the vertices (which
+// the index check after this names), are fanned.
+void clip_ears(const Corner* c, int n, const std::vector<double>& v, std::vector<Corner>& out) {
+  const auto pos = [&](int i) { return &v[3 * static_cast<std::size_t>(c[i].vertex_index)]; };
+  bool in_range = true;
+  for (int i = 0; i < n; ++i)
+    in_range = in_range && c[i].vertex_index >= 0 && 3 * static_cast<std::size_t>(c[i].vertex_index) + 2 < v.size();
+  std::vector<int> left(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) left[static_cast<std::size_t>(i)] = i;
+  const auto fan = [&] {
+    for (std::size_t k = 1; k + 1 < left.size(); ++k) out.insert(out.end(), {c[left[0]], c[left[k]], c[left[k + 1]]});
+  };
+  if (!in_range) return fan();  // (the index check after this names the bad index)
+  // Newell's normal; the plane of the two other axes keeps the polygon's shape best.
+  double nx = 0, ny = 0, nz = 0;
+  for (int i = 0; i < n; ++i) {
+    const double* a = pos(i);
+    const double* b = pos((i + 1) % n);
+    nx += (a[1] - b[1]) * (a[2] + b[2]);
+    ny += (a[2] - b[2]) * (a[0] + b[0]);
+    nz += (a[0] - b[0]) * (a[1] + b[1]);
+  }
+  const int drop = std::abs(nx) >= std::abs(ny) && std::abs(nx) >= std::abs(nz) ? 0 : std::abs(ny) >= std::abs(nz) ? 1 : 2;
+  const int ua = drop == 0 ? 1 : 0, va = drop == 2 ? 1 : 2;
+  std::vector<double> px(static_cast<std::size_t>(n)), py(static_cast<std::size_t>(n));
+  double area2 = 0;
+  for (int i = 0; i < n; ++i) {
+    px[static_cast<std::size_t>(i)] = pos(i)[ua];
+    py[static_cast<std::size_t>(i)] = pos(i)[va];
+  }
+  for (int i = 0; i < n; ++i) {
+    const int j = (i + 1) % n;
+    area2 += px[std::size_t(i)] * py[std::size_t(j)] - px[std::size_t(j)] * py[std::size_t(i)];
+  }
+  if (!(area2 != 0)) return fan();
+  const double s = area2 > 0 ? 1.0 : -1.0;
+  // Twice the signed area of (a, b, p), positive where p is left of a -> b in the polygon's turn.
+  const auto turn = [&](int a, int b, int p) {
+    return s * ((px[std::size_t(b)] - px[std::size_t(a)]) * (py[std::size_t(p)] - py[std::size_t(a)]) -
+                (py[std::size_t(b)] - py[std::size_t(a)]) * (px[std::size_t(p)] - px[std::size_t(a)]));
+  };
+  std::size_t at = 0;  // where the search for the next ear starts (after the last one clipped)
+  // rule 0: an ear (convex, no other corner inside); 1: a convex corner; 2: any corner.
+  for (int rule = 0; left.size() > 3;) {
+    bool clipped = false;
+    for (std::size_t tries = 0; tries < left.size() && !clipped; ++tries, at = (at + 1) % left.size()) {
+      const std::size_t m = left.size();
+      const int a = left[(at + m - 1) % m], b = left[at], d = left[(at + 1) % m];
+      if (rule < 2 && !(turn(a, b, d) > 0)) continue;  // reflex or flat: no ear
+      bool empty = true;
+      for (std::size_t k = 0; rule == 0 && k < m && empty; ++k) {
+        const int p = left[k];
+        if (p == a || p == b || p == d) continue;
+        const bool same_place = (px[std::size_t(p)] == px[std::size_t(a)] && py[std::size_t(p)] == py[std::size_t(a)]) ||
+                                (px[std::size_t(p)] == px[std::size_t(d)] && py[std::size_t(p)] == py[std::size_t(d)]);
+        if (!same_place && turn(a, b, p) >= 0 && turn(b, d, p) >= 0 && turn(d, a, p) >= 0) empty = false;
+      }
+      if (!empty) continue;
+      out.insert(out.end(), {c[a], c[b], c[d]});
+      left.erase(left.begin() + static_cast<std::ptrdiff_t>(at));
+      if (at == left.size()) at = 0;
+      clipped = true;
+    }
+    rule = clipped ? 0 : rule + 1;  // (rule 2 always clips)
+  }
+  out.insert(out.end(), {c[left[0]], c[left[1]], c[left[2]]});
+}
+
+// Each shape's faces (as many corners as the prescan counted, in the file's order) as triangles,
+// one material each.
+void triangulate_faces(const PreScan& scan, const std::vector<double>& v, std::vector<tinyobj::shape_t>& shapes,
+                       const std::string& path) {
+  std::size_t face = 0;
+  for (tinyobj::shape_t& shape : shapes) {
+    tinyobj::mesh_t& mesh = shape.mesh;
+    std::vector<Corner> tris;
+    std::vector<int> materials;
+    std::size_t at = 0;
+    for (std::size_t f = 0; f < mesh.material_ids.size(); ++f, ++face) {
+      const int n = face < scan.face_corners.size() ? scan.face_corners[face] : 0;
+      if (n < 3 || at + static_cast<std::size_t>(n) > mesh.indices.size()) fail(path, "cannot parse (its faces lost count)");
+      const Corner* c = &mesh.indices[at];
+      const std::size_t before = tris.size();
+      if (n == 3) {
+        tris.insert(tris.end(), {c[0], c[1], c[2]});
+      } else if (n == 4) {
+        // tinyobjloader's rule: the diagonal 0-2 where it is the shorter, else 1-3.
+        const auto sq = [&](int i, int j) {
+          if (c[i].vertex_index < 0 || c[j].vertex_index < 0 || 3 * std::size_t(std::max(c[i].vertex_index, c[j].vertex_index)) + 2 >= v.size())
+            return 0.0;
+          const double* a = &v[3 * std::size_t(c[i].vertex_index)];
+          const double* b = &v[3 * std::size_t(c[j].vertex_index)];
+          const double dx = b[0] - a[0], dy = b[1] - a[1], dz = b[2] - a[2];
+          return dx * dx + dy * dy + dz * dz;
+        };
+        if (sq(0, 2) < sq(1, 3)) tris.insert(tris.end(), {c[0], c[1], c[2], c[0], c[2], c[3]});
+        else tris.insert(tris.end(), {c[0], c[1], c[3], c[1], c[2], c[3]});
+      } else {
+        clip_ears(c, n, v, tris);
+      }
+      materials.insert(materials.end(), (tris.size() - before) / 3, mesh.material_ids[f]);
+      at += static_cast<std::size_t>(n);
+    }
+    if (at != mesh.indices.size()) fail(path, "cannot parse (its faces lost count)");
+    mesh.indices = std::move(tris);
+    mesh.material_ids = std::move(materials);
+    mesh.num_face_vertices.assign(mesh.material_ids.size(), 3);
+  }
+}
+
 // The file as tinyobjloader reads it, after the checks it does not make (prescan) and with its
 // warnings said (or made errors: a face that lost its indices).
 struct ParsedObj {
@@ -486,7 +611,7 @@ ParsedObj parse_obj(const std::string& path, WarningSink& warn) {
     MemoryBuffer buf(text);
     std::istream in(&buf);
     const bool ok = tinyobj::LoadObj(&obj.attrib, &obj.shapes, &obj.materials, &tw, &te, &in, &mtl_reader,
-                                     /*triangulate=*/true, /*default_vcols_fallback=*/false);
+                                     /*triangulate=*/false, /*default_vcols_fallback=*/false);
     if (!ok) {
       const auto lines = split_lines(te);
       fail(path, lines.empty() ? std::string("cannot parse") : lines.front());
@@ -509,6 +634,7 @@ ParsedObj parse_obj(const std::string& path, WarningSink& warn) {
   for (std::size_t i = 0; i < nv; ++i) {
     if (!finite3(&obj.attrib.vertices[3 * i])) fail(path, "vertex " + std::to_string(i + 1) + " is not finite");
   }
+  triangulate_faces(obj.scan, obj.attrib.vertices, obj.shapes, path);
   for (const auto& shape : obj.shapes) obj.triangles += shape.mesh.indices.size() / 3;
   if (obj.triangles == 0) fail(path, "no faces");
   if (obj.triangles > kMaxTriangles) fail(path, "more than 50 million triangles");
