@@ -190,13 +190,22 @@ int run_render(RenderOptions& o) {
     o.out = (spec ? spec->name : stem.empty() ? std::string("model") : stem) + "-frame" + std::to_string(o.frame) +
             (o.view == "color" ? "" : "-" + o.view) + ".png";
   }
-  // The PNG would replace the model it was rendered from (the same file, by any name).
+  // The PNG would replace the model it was rendered from, or one of its textures (the same file,
+  // by any name: --out texture.png had replaced the model's texture.png).
   if (!spec) {
-    struct stat model_st, out_st;
-    const std::string& source = builder.model_file(o.model).source;
-    if (::stat(source.c_str(), &model_st) == 0 && ::stat(o.out.c_str(), &out_st) == 0 && model_st.st_dev == out_st.st_dev &&
-        model_st.st_ino == out_st.st_ino) {
-      throw std::invalid_argument("--out " + o.out + " is the model " + source + "; not overwritten");
+    struct stat out_st;
+    const auto same_file = [&](const std::string& path) {
+      struct stat st;
+      return ::stat(path.c_str(), &st) == 0 && st.st_dev == out_st.st_dev && st.st_ino == out_st.st_ino;
+    };
+    const Model& model = builder.model_file(o.model);
+    if (::stat(o.out.c_str(), &out_st) == 0) {
+      if (same_file(model.source)) throw std::invalid_argument("--out " + o.out + " is the model " + model.source + "; not overwritten");
+      for (const Material& m : model.materials) {
+        if (m.texture && same_file(m.texture->source)) {
+          throw std::invalid_argument("--out " + o.out + " is the texture " + m.texture->source + " of the model; not overwritten");
+        }
+      }
     }
   }
   std::string summary;

@@ -205,6 +205,15 @@ TEST(Cli, DefaultNamesAndTheModelAreNotOverwritten) {
   }
   std::ifstream after(model, std::ios::binary);
   EXPECT_TRUE(std::string((std::istreambuf_iterator<char>(after)), std::istreambuf_iterator<char>()) == obj);
+  // Nor over one of its textures (--out spot_texture.png had replaced spot's).
+  fs::create_directories(dir.file("spot"));
+  for (const char* f : {"spot.obj", "spot.mtl", "spot_texture.png"})
+    fs::copy_file(std::string(TILERAST_ASSET_DIR) + "/spot/" + f, dir.file(std::string("spot/") + f));
+  const std::string texture = dir.file("spot/spot_texture.png");
+  const auto texture_size = fs::file_size(texture);
+  expect_error(run("render --model '" + dir.file("spot/spot.obj") + "' --size 32x32 --out '" + texture + "'"),
+               "is the texture " + texture + " of the model; not overwritten");
+  EXPECT_EQ(fs::file_size(texture), texture_size);
 }
 
 // --distance moves the camera: nearer than the model's bounding sphere the near plane cuts it, and
