@@ -509,6 +509,7 @@ TEST(BadInput, NonFinitePositions) {
   expect_load_error(d.write("big.obj", "v 0 0 0\nv 1 1e999 0\nv 0 1 0\nf 1 2 3\n"), "not finite");
   expect_load_error(d.write("ninf.obj", "v 0 0 0\nv 1 0 0\nvt -Infinity 0\nv 0 1 0\nf 1 2 3\n"),
                     "non-finite coordinate '-Infinity' (line 3)");
+  expect_load_error(d.write("utf16.obj", std::string("v\0 \0""0\0", 6)), "not a text file (a NUL byte on line 1");
   expect_load_error(d.write("mac.obj", "v 0 0 0\rv 1 0 0\rv 0 1 0\rf 1 2 3\r"), "lines end in CR alone");
   // A word that is no number is malformed, not "non-finite" (any n or i after the keyword had been).
   expect_load_error(d.write("word.obj", "v 0 0 0 nope\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"), "malformed coordinate 'nope'");

@@ -182,6 +182,12 @@ int check_face(std::string_view fields, const std::string& path, std::size_t lin
 }
 
 PreScan prescan(const std::string& text, const std::string& path) {
+  // A NUL byte is in no text file: UTF-16, gzip or an image given as an OBJ had been "no faces",
+  // and a NUL inside a line had cut its error message short.
+  if (const std::size_t nul = text.find('\0'); nul != std::string::npos) {
+    const std::size_t line = 1 + static_cast<std::size_t>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(nul), '\n'));
+    fail(path, "not a text file (a NUL byte on line " + std::to_string(line) + "; UTF-16, compressed or binary?)");
+  }
   // Lines ended by CR alone (classic Mac OS) would be one line, and its first error a puzzle
   // ("malformed coordinate 'v'").
   if (const std::size_t cr = text.find('\r');
