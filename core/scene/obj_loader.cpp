@@ -514,29 +514,44 @@ void clip_ears(const Corner* c, int n, const std::vector<double>& v, std::vector
     return s * ((px[std::size_t(b)] - px[std::size_t(a)]) * (py[std::size_t(p)] - py[std::size_t(a)]) -
                 (py[std::size_t(b)] - py[std::size_t(a)]) * (px[std::size_t(p)] - px[std::size_t(a)]));
   };
+  // Only a reflex corner can lie inside a convex corner's triangle (of a polygon that does not cross
+  // itself): the test looks at those alone, kept as a flag per corner, for the two neighbours of
+  // each corner clipped anew. (Testing every corner took 1.5 s for a spiral of 4096.)
+  std::vector<char> reflex(static_cast<std::size_t>(n));
+  const auto flag = [&](std::size_t i) {
+    const std::size_t m = left.size();
+    reflex[std::size_t(left[i])] = !(turn(left[(i + m - 1) % m], left[i], left[(i + 1) % m]) > 0);
+  };
+  for (std::size_t i = 0; i < left.size(); ++i) flag(i);
   std::size_t at = 0;  // where the search for the next ear starts (after the last one clipped)
-  // rule 0: an ear (convex, no other corner inside); 1: a convex corner; 2: any corner.
+  // rule 0: an ear (convex, no reflex corner inside); 1: a convex corner; 2: any corner. Once no ear
+  // is left (the polygon crosses itself) rule 0 is not tried again: a full round of failed tests
+  // before every clip had taken 2 s for a random polygon of 4096 corners.
   for (int rule = 0; left.size() > 3;) {
     bool clipped = false;
-    for (std::size_t tries = 0; tries < left.size() && !clipped; ++tries, at = (at + 1) % left.size()) {
+    for (std::size_t tries = 0; tries < left.size() && !clipped; ++tries) {
       const std::size_t m = left.size();
       const int a = left[(at + m - 1) % m], b = left[at], d = left[(at + 1) % m];
-      if (rule < 2 && !(turn(a, b, d) > 0)) continue;  // reflex or flat: no ear
-      bool empty = true;
-      for (std::size_t k = 0; rule == 0 && k < m && empty; ++k) {
+      bool take = rule == 2 || !reflex[std::size_t(b)];
+      for (std::size_t k = 0; rule == 0 && take && k < m; ++k) {
         const int p = left[k];
-        if (p == a || p == b || p == d) continue;
+        if (!reflex[std::size_t(p)] || p == a || p == d) continue;
         const bool same_place = (px[std::size_t(p)] == px[std::size_t(a)] && py[std::size_t(p)] == py[std::size_t(a)]) ||
                                 (px[std::size_t(p)] == px[std::size_t(d)] && py[std::size_t(p)] == py[std::size_t(d)]);
-        if (!same_place && turn(a, b, p) >= 0 && turn(b, d, p) >= 0 && turn(d, a, p) >= 0) empty = false;
+        if (!same_place && turn(a, b, p) >= 0 && turn(b, d, p) >= 0 && turn(d, a, p) >= 0) take = false;
       }
-      if (!empty) continue;
+      if (!take) {
+        at = (at + 1) % m;
+        continue;
+      }
       out.insert(out.end(), {c[a], c[b], c[d]});
       left.erase(left.begin() + static_cast<std::ptrdiff_t>(at));
       if (at == left.size()) at = 0;
+      flag((at + left.size() - 1) % left.size());
+      flag(at);
       clipped = true;
     }
-    rule = clipped ? 0 : rule + 1;  // (rule 2 always clips)
+    if (!clipped) ++rule;  // (rule 2 always clips)
   }
   out.insert(out.end(), {c[left[0]], c[left[1]], c[left[2]]});
 }
