@@ -8,11 +8,11 @@ add_library(tilerast_core STATIC ${TILERAST_CORE_SOURCES} $<TARGET_OBJECTS:tiler
 # other projects with find_package(tilerast) as tilerast::tilerast (tests/package builds one).
 add_library(tilerast::tilerast ALIAS tilerast_core)
 set_target_properties(tilerast_core PROPERTIES OUTPUT_NAME tilerast EXPORT_NAME tilerast)
-# Installed, the headers are included as <tilerast/renderer.h> (the first directory below), or as
-# "renderer.h", the form the headers use among themselves (the second).
+# Installed, the headers are included as <tilerast/renderer.h>. Among themselves they include each
+# other by paths relative to their own ("../pipeline/framebuffer.h"), so that include/tilerast is
+# not on a user's include path: its "scene/camera.h" or "renderer.h" had met the user's own.
 target_include_directories(tilerast_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
-                                                $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-                                                $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/tilerast>)
+                                                $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(tilerast_core PUBLIC cxx_std_20)
 # tilerast_options (warnings, the floating-point contract) for this project's own targets only.
 target_link_libraries(tilerast_core

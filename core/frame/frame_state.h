@@ -12,13 +12,13 @@
 #include <memory>
 #include <vector>
 
-#include "pipeline/band_rows.h"
-#include "pipeline/primitive_stage.h"
-#include "pipeline/tile_bins.h"
-#include "pipeline/tile_scratch.h"
-#include "pipeline/vertex_stage.h"
-#include "renderer.h"
-#include "util/worker_pool.h"
+#include "../pipeline/band_rows.h"
+#include "../pipeline/primitive_stage.h"
+#include "../pipeline/tile_bins.h"
+#include "../pipeline/tile_scratch.h"
+#include "../pipeline/vertex_stage.h"
+#include "../renderer.h"
+#include "../util/worker_pool.h"
 
 namespace tr {
 

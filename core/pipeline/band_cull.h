@@ -11,7 +11,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "pipeline/setup.h"
+#include "setup.h"
 
 namespace tr {
 

@@ -3,7 +3,7 @@
 // point lights), once per draw rather than per pixel. Shared by the scalar reference and the SIMD
 // kernel: each passes its own `Kernel<Mode, Filter, Perspective, PointLights>::fn`. The helpers
 // are static (internal linkage), as everything SIMD translation units include must be.
-#include "pipeline/draw_state.h"
+#include "draw_state.h"
 
 namespace tr {
 

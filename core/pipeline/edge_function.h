@@ -5,8 +5,8 @@
 // that the scanline walk must reproduce.
 #include <cstdint>
 
-#include "pipeline/fixed_point.h"
-#include "pipeline/screen_triangle.h"
+#include "fixed_point.h"
+#include "screen_triangle.h"
 
 namespace tr {
 

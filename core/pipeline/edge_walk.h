@@ -16,8 +16,8 @@
 // 9.17 ms, px:500 5.12 -> 4.61 (avx512 9.52 -> 8.80, 4.82 -> 4.27; one thread, 3 rounds).
 #include <cstdint>
 
-#include "pipeline/fixed_point.h"
-#include "pipeline/screen_triangle.h"
+#include "fixed_point.h"
+#include "screen_triangle.h"
 
 namespace tr {
 

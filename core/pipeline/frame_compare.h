@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <string>
 
-#include "pipeline/framebuffer.h"
+#include "framebuffer.h"
 
 namespace tr {
 

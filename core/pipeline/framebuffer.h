@@ -4,7 +4,7 @@
 #include <utility>
 #include <vector>
 
-#include "util/aligned_buffer.h"
+#include "../util/aligned_buffer.h"
 
 namespace tr {
 

@@ -2,7 +2,7 @@
 // Lines and points: integer Bresenham in all octants, clipped per pixel to the frame.
 #include <cstdint>
 
-#include "pipeline/framebuffer.h"
+#include "framebuffer.h"
 
 namespace tr {
 

@@ -5,12 +5,12 @@
 #include <span>
 #include <vector>
 
-#include "pipeline/band_cull.h"
-#include "pipeline/frame_stats.h"
-#include "pipeline/setup_quad.h"
-#include "pipeline/tile_bins.h"
-#include "pipeline/vertex_stage.h"
-#include "scene/mesh.h"
+#include "band_cull.h"
+#include "frame_stats.h"
+#include "setup_quad.h"
+#include "tile_bins.h"
+#include "vertex_stage.h"
+#include "../scene/mesh.h"
 
 namespace tr {
 

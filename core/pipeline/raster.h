@@ -5,8 +5,8 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "pipeline/draw_state.h"
-#include "pipeline/screen_triangle.h"
+#include "draw_state.h"
+#include "screen_triangle.h"
 
 namespace tr {
 

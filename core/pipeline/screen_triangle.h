@@ -3,7 +3,7 @@
 // raster stage reads: snapped vertices, the pixel bounding box and the attribute planes.
 #include <cstdint>
 
-#include "pipeline/fixed_point.h"
+#include "fixed_point.h"
 
 namespace tr {
 

@@ -5,8 +5,8 @@
 
 #include <glm/glm.hpp>
 
-#include "pipeline/fixed_point.h"
-#include "pipeline/screen_triangle.h"
+#include "fixed_point.h"
+#include "screen_triangle.h"
 
 namespace tr {
 

@@ -10,8 +10,8 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "pipeline/screen_triangle.h"
-#include "pipeline/setup.h"
+#include "screen_triangle.h"
+#include "setup.h"
 
 namespace tr {
 

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdint>
 
-#include "pipeline/draw_state.h"
+#include "draw_state.h"
 
 namespace tr::ref {
 

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "pipeline/raster.h"
+#include "raster.h"
 
 namespace tr {
 

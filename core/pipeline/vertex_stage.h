@@ -7,10 +7,10 @@
 
 #include <glm/glm.hpp>
 
-#include "pipeline/clip.h"
-#include "pipeline/draw_state.h"
-#include "pipeline/setup.h"
-#include "scene/mesh.h"
+#include "clip.h"
+#include "draw_state.h"
+#include "setup.h"
+#include "../scene/mesh.h"
 
 namespace tr {
 

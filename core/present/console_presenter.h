@@ -12,8 +12,8 @@
 #include <string_view>
 #include <vector>
 
-#include "pipeline/framebuffer.h"
-#include "util/aligned_buffer.h"
+#include "../pipeline/framebuffer.h"
+#include "../util/aligned_buffer.h"
 
 namespace tr {
 

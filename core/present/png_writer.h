@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "pipeline/framebuffer.h"
+#include "../pipeline/framebuffer.h"
 
 namespace tr {
 

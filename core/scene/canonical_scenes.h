@@ -6,9 +6,9 @@
 #include <string_view>
 #include <vector>
 
-#include "pipeline/draw_state.h"
-#include "scene/obj_loader.h"
-#include "scene/scene.h"
+#include "../pipeline/draw_state.h"
+#include "obj_loader.h"
+#include "scene.h"
 
 namespace tr {
 

@@ -7,8 +7,8 @@
 
 #include <glm/glm.hpp>
 
-#include "scene/mesh.h"
-#include "scene/texture.h"
+#include "mesh.h"
+#include "texture.h"
 
 namespace tr {
 

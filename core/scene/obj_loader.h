@@ -3,7 +3,7 @@
 #include <string>
 #include <vector>
 
-#include "scene/model.h"
+#include "model.h"
 
 namespace tr {
 

@@ -1,6 +1,6 @@
 #pragma once
 // The procedural meshes of SCENES.md: the `sphere-1m` UV sphere and the `quads-64` layers.
-#include "scene/model.h"
+#include "model.h"
 
 namespace tr {
 

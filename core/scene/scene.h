@@ -3,10 +3,10 @@
 #include <cstdint>
 #include <vector>
 
-#include "pipeline/framebuffer.h"
-#include "scene/camera.h"
-#include "scene/lights.h"
-#include "scene/model.h"
+#include "../pipeline/framebuffer.h"
+#include "camera.h"
+#include "lights.h"
+#include "model.h"
 
 namespace tr {
 
