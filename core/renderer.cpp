@@ -63,6 +63,11 @@ DrawState material_draw(const DrawState& lighting, const Material& mat, const Mo
   ds.mode = mode;
   ds.perspective = perspective;
   ds.bilinear = bilinear;
+  // (A texture of no size, 0 x 0, stands for none; a negative side, or one side 0, is no image.)
+  if (mat.texture && (mat.texture->width < 0 || mat.texture->height < 0 || (mat.texture->width == 0) != (mat.texture->height == 0))) {
+    throw std::invalid_argument("a texture of model '" + model.source + "' is " + std::to_string(mat.texture->width) + " x " +
+                                std::to_string(mat.texture->height) + ", no image");
+  }
   ds.textured = mat.texture != nullptr && mat.texture->width > 0 && mat.texture->height > 0;
   if (ds.textured && mat.texture->texels.size() < std::size_t(mat.texture->width) * std::size_t(mat.texture->height)) {
     throw std::invalid_argument("a texture of model '" + model.source + "' is " + std::to_string(mat.texture->width) +

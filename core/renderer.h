@@ -47,8 +47,9 @@ class Renderer {
   Renderer& operator=(const Renderer&) = delete;
 
   // Renders one frame. Throws std::invalid_argument for what cannot be drawn: too many lights, a
-  // framebuffer of no size, a model without materials, a texture with fewer texels than its size,
-  // settings whose shading, primitives or cull is no value of its enum.
+  // framebuffer of no size, a model without materials, a texture with fewer texels than its size or
+  // with a negative side or one side 0 (0 x 0 is no texture), settings whose shading, primitives or
+  // cull is no value of its enum.
   // Bad geometry never throws: triangles with non-finite coordinates or an index past the vertices
   // are dropped and counted (dropped_invalid). An instance without a model draws nothing. An
   // instance whose transform mirrors it (negative determinant) is culled as its model faces, the

@@ -169,6 +169,14 @@ TEST(HandBuilt, UnusableScenesAreRefused) {
     } catch (const std::invalid_argument& e) {
       EXPECT_NE(std::string(e.what()).find("4 x 4 but holds 15 texels"), std::string::npos) << e.what();
     }
+    for (const auto& [w, h] : {std::pair{-4, -4}, std::pair{0, 5}}) {
+      auto odd = std::make_shared<Texture>();
+      odd->width = w;
+      odd->height = h;
+      Model shapeless = good;
+      shapeless.materials[0].texture = odd;
+      EXPECT_THROW(r.render(scene_of(shapeless, 64, 48), RenderSettings{}, fb), std::invalid_argument) << w << " x " << h;
+    }
     // A material override stands in for missing materials.
     Scene o = scene_of(bare, 64, 48);
     o.instances[0].material_override = Material{};
