@@ -465,6 +465,18 @@ TEST(Terminal, SuspendReadsTheAnswersStillOnTheirWay) {
   ASSERT_TRUE(WIFEXITED(status));
 }
 
+// The frames' status requests as a Terminal counts them: one answered (so the terminal is one that
+// answers, and a wait for answers lasts its full time), then `unanswered` written and not answered.
+void note_requests(int unanswered) {
+  Terminal::note_status_request_sent();
+  Terminal::note_status_request_written();
+  Terminal::note_status_answer_read();
+  for (int i = 0; i < unanswered; ++i) {
+    Terminal::note_status_request_sent();
+    Terminal::note_status_request_written();
+  }
+}
+
 // Forks a process that takes the pty's slave as its Terminal with `unanswered` status requests
 // written and not answered (after one that was, so that it waits for them), tells the parent once
 // it is in raw mode (entering it flushed the input), and stops itself (SIGTSTP, as Ctrl-Z would)
@@ -476,13 +488,7 @@ pid_t fork_suspending_terminal(Pty& pty, int unanswered) {
   if (pid == 0) {
     {
       Terminal term({.in_fd = pty.slave, .out_fd = pty.slave});
-      Terminal::note_status_request_sent();
-      Terminal::note_status_request_written();
-      Terminal::note_status_answer_read();
-      for (int i = 0; i < unanswered; ++i) {
-        Terminal::note_status_request_sent();
-        Terminal::note_status_request_written();
-      }
+      note_requests(unanswered);
       (void)!::write(ready[1], "r", 1);
       pollfd pfd{pty.slave, POLLIN, 0};
       ::poll(&pfd, 1, 5000);
@@ -495,6 +501,19 @@ pid_t fork_suspending_terminal(Pty& pty, int unanswered) {
   ::close(ready[0]);
   ::close(ready[1]);
   return r == 'r' ? pid : -1;
+}
+
+// Waits until the child `pid` has stopped; false if it ended instead.
+bool wait_stopped(pid_t pid) {
+  int status = 0;
+  return ::waitpid(pid, &status, WUNTRACED) == pid && WIFSTOPPED(status);
+}
+
+// Continues the stopped child `pid` and waits for it to end; true if it exited.
+bool continue_to_exit(pid_t pid) {
+  ::kill(pid, SIGCONT);
+  int status = 0;
+  return ::waitpid(pid, &status, 0) == pid && WIFEXITED(status);
 }
 
 // The input left on the pty's slave for whoever reads it next (the shell, after a stop).
@@ -524,14 +543,10 @@ TEST(Terminal, SuspendLeavesWhatIsTypedAfterItForTheShell) {
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   // The answer, and straight after it the shell's command, in one write.
   ASSERT_EQ(::write(pty.master, "\x1b[0nls\r", 7), 7);
-  int status = 0;
-  ASSERT_EQ(::waitpid(pid, &status, WUNTRACED), pid);
-  ASSERT_TRUE(WIFSTOPPED(status));
+  ASSERT_TRUE(wait_stopped(pid));
   EXPECT_TRUE(pty.canonical());
   EXPECT_EQ(input_left(pty), "ls\r");
-  ::kill(pid, SIGCONT);
-  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
-  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_TRUE(continue_to_exit(pid));
 }
 
 // Keys queued when Ctrl-Z comes were typed for the demo: the stop reads them, even with no
@@ -543,16 +558,11 @@ TEST(Terminal, SuspendKeepsTheDemosKeysFromTheShell) {
   const pid_t pid = fork_suspending_terminal(pty, 0);
   ASSERT_GT(pid, 0);
   ASSERT_EQ(::write(pty.master, "\x1b[A\x1b[A", 6), 6);
-  int status = 0;
-  ASSERT_EQ(::waitpid(pid, &status, WUNTRACED), pid);
-  ASSERT_TRUE(WIFSTOPPED(status));
+  ASSERT_TRUE(wait_stopped(pid));
   ASSERT_EQ(::write(pty.master, "ls\r", 3), 3);
   EXPECT_EQ(input_left(pty), "ls\n");  // (canonical again: the tty maps the CR)
-  ::kill(pid, SIGCONT);
-  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
-  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_TRUE(continue_to_exit(pid));
 }
-
 
 // Keys typed while the program starts are its own: entering raw mode keeps them. (It had flushed
 // them: over a slow ssh link, a q pressed within the first second of the demo was lost.) Typed in
@@ -604,13 +614,7 @@ pid_t fork_giving_back(Pty& pty, int unanswered, int wait_ms, bool cut_answer = 
   const pid_t pid = ::fork();
   if (pid == 0) {
     Terminal term({.in_fd = pty.slave, .out_fd = pty.slave, .mouse = true});
-    Terminal::note_status_request_sent();
-    Terminal::note_status_request_written();
-    Terminal::note_status_answer_read();
-    for (int i = 0; i < unanswered; ++i) {
-      Terminal::note_status_request_sent();
-      Terminal::note_status_request_written();
-    }
+    note_requests(unanswered);
     (void)!::write(ready[1], "r", 1);
     if (cut_answer) {
       pollfd pfd{pty.slave, POLLIN, 0};
@@ -631,19 +635,37 @@ pid_t fork_giving_back(Pty& pty, int unanswered, int wait_ms, bool cut_answer = 
   return r == 'r' ? pid : -1;
 }
 
+// A child giving the pty's slave back (fork_giving_back), timed from its start.
+class GiveBack : public ::testing::Test {
+ protected:
+  void start(int unanswered, int wait_ms, bool cut_answer = false) {
+    ASSERT_GE(pty.slave, 0);
+    started = std::chrono::steady_clock::now();
+    pid = fork_giving_back(pty, unanswered, wait_ms, cut_answer);
+    ASSERT_GT(pid, 0);
+  }
+  // What the child wrote up to its fence (its status request); "" if none came.
+  std::string fence_written() {
+    const std::string out = read_master_until(pty, "\x1b[5n");
+    return out.find("\x1b[5n") == std::string::npos ? "" : out;
+  }
+  std::chrono::steady_clock::duration elapsed() const { return std::chrono::steady_clock::now() - started; }
+
+  Pty pty;
+  pid_t pid = -1;
+  std::chrono::steady_clock::time_point started;
+};
+
 // What is typed once the run has ended is the shell's. The end turns the mouse reports off, asks
 // for one more status report (the fence) and reads, no further than the fence's answer, the answers
 // still on their way and whatever came among them: a mouse report and a key sent before the
 // terminal took the fence are dropped, and the command typed after it stays queued for the shell.
 // (The end had flushed the input, and with it everything typed during its wait for the answers.)
-TEST(Terminal, GiveBackLeavesWhatIsTypedAfterTheEndForTheShell) {
-  Pty pty;
-  ASSERT_GE(pty.slave, 0);
-  const pid_t pid = fork_giving_back(pty, 2, 5000);
-  ASSERT_GT(pid, 0);
-  const std::string out = read_master_until(pty, "\x1b[5n");
+TEST_F(GiveBack, LeavesWhatIsTypedAfterTheEndForTheShell) {
+  ASSERT_NO_FATAL_FAILURE(start(2, 5000));
+  const std::string out = fence_written();
+  ASSERT_FALSE(out.empty()) << "no fence was written";
   const std::size_t fence = out.rfind("\x1b[5n");
-  ASSERT_NE(fence, std::string::npos) << "no fence was written";
   const std::size_t mouse_off = out.rfind("\x1b[?1002l", fence);
   EXPECT_NE(mouse_off, std::string::npos) << "the mouse reports were not turned off before the fence";
   // Two frames' answers, a drag and a key in flight, the fence's answer, then the shell's command.
@@ -656,30 +678,22 @@ TEST(Terminal, GiveBackLeavesWhatIsTypedAfterTheEndForTheShell) {
 
 // Without the fence's answer in time nothing says where the answers end: the input is flushed, as
 // restore() does, once `wait` is over.
-TEST(Terminal, GiveBackWithoutTheFencesAnswerFlushesTheInput) {
-  Pty pty;
-  ASSERT_GE(pty.slave, 0);
-  const auto start = std::chrono::steady_clock::now();
-  const pid_t pid = fork_giving_back(pty, 1, 300);
-  ASSERT_GT(pid, 0);
-  ASSERT_NE(read_master_until(pty, "\x1b[5n").find("\x1b[5n"), std::string::npos);
+TEST_F(GiveBack, WithoutTheFencesAnswerFlushesTheInput) {
+  ASSERT_NO_FATAL_FAILURE(start(1, 300));
+  ASSERT_FALSE(fence_written().empty());
   ASSERT_EQ(::write(pty.master, "\x1b[0nls\r", 7), 7);  // the frame's answer only
   EXPECT_EQ(exit_code(pid), 1);
-  EXPECT_GE(std::chrono::steady_clock::now() - start, std::chrono::milliseconds(300));
+  EXPECT_GE(elapsed(), std::chrono::milliseconds(300));
   EXPECT_TRUE(pty.canonical());
   EXPECT_EQ(input_left(pty), "");
 }
 
 // With no answer owed there is nothing to wait for: no fence (it would add a round trip to the
 // end), and the terminal is given back at once, as restore() does.
-TEST(Terminal, GiveBackWithNoAnswerOwedEndsAtOnce) {
-  Pty pty;
-  ASSERT_GE(pty.slave, 0);
-  const auto start = std::chrono::steady_clock::now();
-  const pid_t pid = fork_giving_back(pty, 0, 3000);
-  ASSERT_GT(pid, 0);
+TEST_F(GiveBack, WithNoAnswerOwedEndsAtOnce) {
+  ASSERT_NO_FATAL_FAILURE(start(0, 3000));
   EXPECT_EQ(exit_code(pid), 1);
-  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::milliseconds(1000));
+  EXPECT_LT(elapsed(), std::chrono::milliseconds(1000));
   const std::string out = pty.read_master();
   EXPECT_EQ(out.find("\x1b[5n"), std::string::npos);
   EXPECT_NE(out.find("\x1b[?1049l"), std::string::npos);
@@ -689,16 +703,12 @@ TEST(Terminal, GiveBackWithNoAnswerOwedEndsAtOnce) {
 // An answer whose first bytes the last read took (the decoder holds them, waiting for the rest) is
 // counted with them: counted whole from what follows, it would have eaten the fence's answer and
 // then the shell's command, and waited until `wait` was over.
-TEST(Terminal, GiveBackCountsAnAnswerCutByTheLastRead) {
-  Pty pty;
-  ASSERT_GE(pty.slave, 0);
-  const auto start = std::chrono::steady_clock::now();
-  const pid_t pid = fork_giving_back(pty, 1, 3000, true);
-  ASSERT_GT(pid, 0);
-  ASSERT_NE(read_master_until(pty, "\x1b[5n").find("\x1b[5n"), std::string::npos);
+TEST_F(GiveBack, CountsAnAnswerCutByTheLastRead) {
+  ASSERT_NO_FATAL_FAILURE(start(1, 3000, true));
+  ASSERT_FALSE(fence_written().empty());
   ASSERT_EQ(::write(pty.master, "n\x1b[0nls\r", 8), 8);
   EXPECT_EQ(exit_code(pid), 0);
-  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::milliseconds(2500));
+  EXPECT_LT(elapsed(), std::chrono::milliseconds(2500));
   EXPECT_EQ(input_left(pty), "ls\r");
 }
 
