@@ -652,6 +652,23 @@ TEST(BadInput, MtlColoursAndTextureOptions) {
   EXPECT_NE(all.find("missing.png: file not found"), std::string::npos) << all;
 }
 
+// An option the MTL format does not have takes no value, and -o, -s and -t take numbers that are
+// NaN, Inf or out of range too: the texture's name is what follows them. ("-zzz t.png" had taken
+// t.png for -zzz's value, and "-s nan inf 1e999 t.png" had looked for a file of that whole name.)
+TEST(BadInput, TextureOptionsTheFormatDoesNotHave) {
+  TempDir d;
+  d.write("m.mtl", "newmtl a\nmap_Kd -zzz t.png\nnewmtl b\nmap_Kd -s nan inf 1e999 t.png\n");
+  const uint32_t texel = pack_rgba(10, 20, 30);
+  write_png(d.file("t.png"), ImageView{&texel, 1, 1, 1});
+  LoadWarnings w;
+  const Model m = load_obj(d.write("m.obj", "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\nusemtl b\nf 1 2 3\n"), &w);
+  ASSERT_EQ(m.materials.size(), 2u);
+  for (const Material& mat : m.materials) {
+    ASSERT_NE(mat.texture, nullptr) << mat.name;
+    EXPECT_EQ(mat.texture->texel(0, 0), texel);
+  }
+}
+
 TEST(BadInput, ThousandMaterialsShareOneMissingTexture) {
   TempDir d;
   std::string mtl, obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\n";

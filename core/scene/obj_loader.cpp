@@ -388,18 +388,26 @@ class MtlReader : public tinyobj::MaterialReader {
   }
 
   // The field of a map_Kd line (f[0]) where the texture's name starts, past its options: -o, -s
-  // and -t take one to three numbers, -mm two values, the other options one. f.size() when no name
-  // is left.
+  // and -t take one to three numbers (NaN and Inf count: "-s nan 1 1 t.png" had been a file named
+  // "nan 1 1 t.png"), -mm two values, the format's other options one, and an option it does not
+  // have none ("-zzz t.png" had lost t.png as -zzz's value). f.size() when no name is left.
   static std::size_t texture_name_field(const std::vector<std::string_view>& f) {
+    static constexpr std::string_view kOneValue[] = {"-blendu", "-blendv", "-bm",      "-boost", "-cc",
+                                                     "-clamp",  "-imfchan", "-texres", "-type",  "-colorspace"};
+    const auto numeric = [](std::string_view v) {
+      double x;
+      const auto [p, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
+      return p == v.data() + v.size() && (ec == std::errc() || ec == std::errc::result_out_of_range);
+    };
     std::size_t i = 1;
     while (i < f.size() && f[i].size() > 1 && f[i][0] == '-') {
       const std::string_view option = f[i++];
       if (option == "-o" || option == "-s" || option == "-t") {
-        for (int k = 0; k < 3 && i + 1 < f.size() && is_number(f[i]); ++k) ++i;
+        for (int k = 0; k < 3 && i + 1 < f.size() && numeric(f[i]); ++k) ++i;
       } else if (option == "-mm") {
         i += 2;
-      } else {
-        ++i;  // -blendu, -blendv, -bm, -boost, -cc, -clamp, -imfchan, -texres, -type: one value
+      } else if (std::find(std::begin(kOneValue), std::end(kOneValue), option) != std::end(kOneValue)) {
+        ++i;
       }
     }
     return std::min(i, f.size());
